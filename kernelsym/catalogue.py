@@ -1,0 +1,93 @@
+"""The kernel catalogue: the paper's Table 1 as printed, and a few kernels users ask for.
+
+Table 1 kernels carry the paper's 1D constant in w (so sigma_1 = 1); the extra kernels
+are entered as their bare shapes from the literature, and sigma_d is derived.
+Decimals of the paper are entered as the exact fractions they denote (0.5 = 1/2,
+1.25 = 5/4).
+"""
+
+from __future__ import annotations
+
+import difflib
+
+import sympy as sp
+
+from kernelsym.errors import KernelError
+from kernelsym.kernel import Kernel
+from kernelsym.symbols import q
+
+R = sp.Rational
+PAPER = "Table 1 of 'On criteria for SPH kernels in stable field'"
+
+
+def _pw(*branches) -> sp.Piecewise:
+    """A Piecewise in q from (expr, upper knot) pairs; zero beyond the last knot."""
+    return sp.Piecewise(*((e, q < k) for e, k in branches), (0, True))
+
+
+def _wendland(poly, power) -> sp.Expr:
+    """Wendland's form (1 - q/2)^power * poly on support 2h."""
+    return _pw(((1 - q / 2) ** power * poly, 2))
+
+
+TABLE1 = (
+    Kernel("gaussian", "Gaussian", sp.exp(-q**2) / sp.sqrt(sp.pi), sp.oo, 1,
+           (PAPER, "Gingold & Monaghan (1977), MNRAS 181, 375")),
+    Kernel("b-spline", "B-spline", _pw((R(2, 3) - q**2 + R(1, 2) * q**3, 1), ((2 - q)**3 / 6, 2)), 2, 2,
+           (PAPER, "Monaghan & Lattanzio (1985), A&A 149, 135")),
+    Kernel("double-b-spline", "Double B-spline",
+           _pw((2 * q**2 - 3 * q**4 + R(3, 2) * q**5, 1), (q**2 * (2 - q)**3 / 2, 2)), 2, 3, (PAPER,)),
+    Kernel("q-spline", "Q-spline",
+           _pw((((3 - q)**5 - 6 * (2 - q)**5 + 15 * (1 - q)**5) / 120, 1),
+               (((3 - q)**5 - 6 * (2 - q)**5) / 120, 2), ((3 - q)**5 / 120, 3)), 3, 4,
+           (PAPER, "Morris (1996), PhD thesis, Monash University")),
+    Kernel("quadric-1", "Quadric 1", _pw((3 * (2 - q)**2 / 16, 2)), 2, 5, (PAPER,)),
+    Kernel("quadric-2", "Quadric 2", _pw((3 * (4 - q**2) / 32, 2)), 2, 6, (PAPER,)),
+    Kernel("thrice", "Thrice", _pw(((2 - q)**2 * (q + 1) / 8, 2)), 2, 7, (PAPER,)),
+    Kernel("quartic", "Quartic", _pw((5 * (2 - q)**3 * (3 * q + 2) / 128, 2)), 2, 8, (PAPER,)),
+    Kernel("cosine", "Cosine",
+           _pw((3 * sp.pi**2 / (8 * (sp.pi**2 + 3)) * (1 - q**2 / 4) * (1 + sp.cos(sp.pi * q / 2)), 2)), 2, 9,
+           (PAPER, "Fulk & Quinn (1996), J. Comput. Phys. 126, 165")),
+    Kernel("inverse-x-2", "1/X, 2", _pw((1 / (sp.log(4) - R(5, 4)) * (1 / (2 + q) + (q - 6) / 16), 2)), 2, 10,
+           (PAPER,)),
+)
+
+EXTRA = (
+    Kernel("m5-quartic-spline", "M5 quartic spline",
+           _pw(((R(5, 2) - q)**4 - 5 * (R(3, 2) - q)**4 + 10 * (R(1, 2) - q)**4, R(1, 2)),
+               ((R(5, 2) - q)**4 - 5 * (R(3, 2) - q)**4, R(3, 2)), ((R(5, 2) - q)**4, R(5, 2))), R(5, 2),
+           references=("Schoenberg (1946), Q. Appl. Math. 4, 45", "Price (2012), J. Comput. Phys. 231, 759")),
+    Kernel("wendland-c2-1d", "Wendland C2 (1D)", _wendland(R(3, 2) * q + 1, 3), 2,
+           references=("Wendland (1995), Adv. Comput. Math. 4, 389", "Dehnen & Aly (2012), MNRAS 425, 1068")),
+    Kernel("wendland-c4-1d", "Wendland C4 (1D)", _wendland(2 * q**2 + R(5, 2) * q + 1, 5), 2,
+           references=("Wendland (1995), Adv. Comput. Math. 4, 389", "Dehnen & Aly (2012), MNRAS 425, 1068")),
+    Kernel("wendland-c6-1d", "Wendland C6 (1D)", _wendland(R(21, 8) * q**3 + R(19, 4) * q**2 + R(7, 2) * q + 1, 7),
+           2, references=("Wendland (1995), Adv. Comput. Math. 4, 389", "Dehnen & Aly (2012), MNRAS 425, 1068")),
+    Kernel("wendland-c2-3d", "Wendland C2 (3D)", _wendland(2 * q + 1, 4), 2,
+           references=("Wendland (1995), Adv. Comput. Math. 4, 389", "Dehnen & Aly (2012), MNRAS 425, 1068")),
+    Kernel("wendland-c4-3d", "Wendland C4 (3D)", _wendland(R(35, 12) * q**2 + 3 * q + 1, 6), 2,
+           references=("Wendland (1995), Adv. Comput. Math. 4, 389", "Dehnen & Aly (2012), MNRAS 425, 1068")),
+    Kernel("wendland-c6-3d", "Wendland C6 (3D)", _wendland(4 * q**3 + R(25, 4) * q**2 + 4 * q + 1, 8), 2,
+           references=("Wendland (1995), Adv. Comput. Math. 4, 389", "Dehnen & Aly (2012), MNRAS 425, 1068")),
+    Kernel("super-gaussian", "Super-Gaussian (1D)", (R(3, 2) - q**2) * sp.exp(-q**2) / sp.sqrt(sp.pi), sp.oo,
+           references=("Monaghan (1992), Annu. Rev. Astron. Astrophys. 30, 543", "Gingold & Monaghan (1982)")),
+)
+
+CATALOGUE = TABLE1 + EXTRA
+_BY_ID = {k.id: k for k in CATALOGUE}
+assert len(_BY_ID) == len(CATALOGUE), "kernel ids must be unique"
+
+
+def get(kernel_id: str) -> Kernel:
+    """The catalogue kernel with this id; a :class:`KernelError` naming close ids otherwise."""
+    try:
+        return _BY_ID[kernel_id]
+    except KeyError:
+        close = difflib.get_close_matches(kernel_id, _BY_ID, n=3)
+        hint = f" (did you mean {', '.join(close)}?)" if close else ""
+        raise KernelError(f"unknown kernel {kernel_id!r}{hint}: 'kernelsym list' shows the ids") from None
+
+
+def ids() -> tuple[str, ...]:
+    """All catalogue ids: Table 1 in the paper's order, then the extras."""
+    return tuple(_BY_ID)

@@ -1,0 +1,169 @@
+"""The kernel model: a kernel is data.
+
+A :class:`Kernel` holds a name, the dimensionless shape w(q) (a SymPy expression in
+q = r/h >= 0, usually a ``Piecewise``) and the support radius R (in units of h, a
+positive number or ``sympy.oo``). Everything else -- sigma_d, derivatives, moments,
+numeric code -- is derived from it by later stages and never restated.
+
+The dimensional kernel in d dimensions is
+
+.. math:: W(r, h) = \\frac{\\sigma_d}{h^d} w(r/h),
+
+with sigma_d = 1 / \\int w dV_d (see :mod:`kernelsym.analysis`).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from functools import cached_property
+
+import sympy as sp
+
+from kernelsym.errors import KernelError
+from kernelsym.symbols import q
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One smooth piece of a kernel: ``w(q) = expr`` for ``lo <= q < hi``."""
+
+    lo: sp.Expr
+    hi: sp.Expr
+    expr: sp.Expr
+
+
+def _as_support(support) -> sp.Expr:
+    if isinstance(support, str):
+        from kernelsym.parse import parse_support
+
+        return parse_support(support)
+    if support is None:
+        raise KernelError("a kernel needs a support radius R (in units of h): give a number, or 'inf'")
+    try:
+        value = sp.oo if support in (float("inf"), sp.oo) else sp.nsimplify(support, rational=True)
+    except (TypeError, ValueError, sp.SympifyError) as exc:
+        raise KernelError(f"support {support!r} is not a number: give R > 0 or 'inf'") from exc
+    if value.free_symbols or not value.is_extended_real or not value.is_extended_positive:
+        raise KernelError(f"support must be a positive number or 'inf', got {support!r}")
+    return value
+
+
+def _knots(w: sp.Expr, support: sp.Expr) -> list[sp.Expr]:
+    """The breakpoints of the conditions in ``w`` that fall strictly inside (0, R)."""
+    knots = set()
+    for rel in w.atoms(sp.core.relational.Relational):
+        for root in sp.solve(sp.Eq(rel.lhs, rel.rhs), q):
+            if root.is_real and root.is_positive and bool(root < support):
+                knots.add(sp.nsimplify(root))
+    return sorted(knots, key=lambda k: float(k))
+
+
+def _branch_at(w: sp.Expr, point: sp.Expr) -> sp.Expr:
+    """The branch of a top-level ``Piecewise`` that holds at ``q = point``."""
+    if not isinstance(w, sp.Piecewise):
+        return w
+    for expr, cond in w.args:
+        if bool(cond.subs(q, point)):
+            return expr
+    raise KernelError(f"the kernel is not defined at q = {point}: give a Piecewise branch for every q >= 0")
+
+
+def slug(text: str) -> str:
+    """A kernel id from a display name: lower case, words joined by '-'."""
+    return re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-") or "user"
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """A smoothing kernel: the shape w(q), q = r/h >= 0, with support radius R.
+
+    Parameters
+    ----------
+    id : str
+        Unique identifier, e.g. ``"b-spline"``.
+    name : str
+        Display name, e.g. ``"B-spline"``.
+    w : sympy.Expr
+        The shape in the symbol :data:`kernelsym.symbols.q`.
+    support : sympy.Expr
+        Support radius R in units of h; ``sympy.oo`` for infinite support.
+    number : int, optional
+        The kernel's number in the paper's Table 1 (1-10), if it is one of them.
+    references : tuple of str
+        Where the kernel comes from.
+    """
+
+    id: str
+    name: str
+    w: sp.Expr
+    support: sp.Expr
+    number: int | None = None
+    references: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "support", _as_support(self.support))
+        object.__setattr__(self, "w", sp.sympify(self.w))
+        object.__setattr__(self, "references", tuple(self.references))
+        extra = self.w.free_symbols - {q}
+        if extra:
+            names = ", ".join(sorted(str(s) for s in extra))
+            raise KernelError(f"kernel {self.id!r} uses symbols other than q: {names}")
+        value = self.pieces[0].expr.subs(q, 0)
+        if not (value.is_finite and value.is_extended_real):
+            raise KernelError(f"kernel {self.id!r} is not defined at q = 0 (w(0) = {value}): it must be finite and real")
+
+    @classmethod
+    def from_expression(cls, text: str, support, name: str | None = None, id: str | None = None,
+                        normalise: bool = False, references=()) -> Kernel:
+        """A user kernel from the text of w(q), parsed safely (never ``eval``-ed).
+
+        With ``normalise=True`` the shape is multiplied by its exact sigma_1, so that the
+        result integrates to 1 in 1D (e.g. ``(1-q/2)**3*(3*q/2+1)`` gets sigma_1 = 5/8).
+        """
+        from kernelsym.parse import parse_expression
+
+        name = name or "user kernel"
+        kernel = cls(id or slug(name), name, parse_expression(text), support, references=references)
+        if normalise:
+            from kernelsym.analysis import normalised
+
+            kernel = normalised(kernel, 1)
+        return kernel
+
+    @property
+    def compact(self) -> bool:
+        """True where the support radius is finite."""
+        return self.support.is_finite
+
+    @cached_property
+    def pieces(self) -> tuple[Piece, ...]:
+        """The smooth pieces covering [0, R), in order; adjacent equal pieces merged."""
+        w = sp.piecewise_fold(self.w.rewrite(sp.Piecewise))
+        edges = [sp.Integer(0), *_knots(w, self.support), self.support]
+        pieces: list[Piece] = []
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            mid = lo + 1 if hi == sp.oo else (lo + hi) / 2
+            expr = _branch_at(w, mid)
+            if pieces and sp.simplify(pieces[-1].expr - expr) == 0:
+                pieces[-1] = Piece(pieces[-1].lo, hi, pieces[-1].expr)
+            else:
+                pieces.append(Piece(lo, hi, expr))
+        return tuple(pieces)
+
+    @cached_property
+    def knots(self) -> tuple[sp.Expr, ...]:
+        """The interior breakpoints between pieces, 0 < k < R."""
+        return tuple(p.lo for p in self.pieces[1:])
+
+    def derivative(self, order: int = 1) -> tuple[sp.Expr, ...]:
+        """d^n w / dq^n on each piece (one expression per piece)."""
+        return tuple(sp.diff(p.expr, q, order) for p in self.pieces)
+
+    def scaled(self, factor: sp.Expr, id: str | None = None, name: str | None = None) -> Kernel:
+        """The same kernel with w multiplied by ``factor`` (e.g. its sigma_d)."""
+        return Kernel(id or self.id, name or self.name, factor * self.w, self.support,
+                      self.number, self.references)
+
+    def __str__(self) -> str:
+        return f"{self.name} [{self.id}]"

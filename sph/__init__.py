@@ -1,0 +1,1 @@
+"""sph: a 1D SPH shock-tube solver fed by kernelsym kernels."""
