@@ -69,6 +69,12 @@ def _branch_at(w: sp.Expr, point: sp.Expr) -> sp.Expr:
     raise KernelError(f"the kernel is not defined at q = {point}: give a Piecewise branch for every q >= 0")
 
 
+def _same(a: sp.Expr, b: sp.Expr) -> bool:
+    """a == b as functions of q: ``expand`` decides for polynomials, ``simplify`` only otherwise (it is slow)."""
+    difference = sp.expand(a - b)
+    return difference == 0 or (not difference.is_polynomial(q) and sp.simplify(difference) == 0)
+
+
 def slug(text: str) -> str:
     """A kernel id from a display name: lower case, words joined by '-'."""
     return re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-") or "user"
@@ -111,25 +117,21 @@ class Kernel:
             raise KernelError(f"kernel {self.id!r} uses symbols other than q: {names}")
         value = self.pieces[0].expr.subs(q, 0)
         if not (value.is_finite and value.is_extended_real):
-            raise KernelError(f"kernel {self.id!r} is not defined at q = 0 (w(0) = {value}): it must be finite and real")
+            raise KernelError(f"kernel {self.id!r} is not defined at q = 0 (w(0) = {value}): "
+                              "it must be finite and real")
 
     @classmethod
     def from_expression(cls, text: str, support, name: str | None = None, id: str | None = None,
-                        normalise: bool = False, references=()) -> Kernel:
+                        references=()) -> Kernel:
         """A user kernel from the text of w(q), parsed safely (never ``eval``-ed).
 
-        With ``normalise=True`` the shape is multiplied by its exact sigma_1, so that the
-        result integrates to 1 in 1D (e.g. ``(1-q/2)**3*(3*q/2+1)`` gets sigma_1 = 5/8).
+        To normalise the shape, pass the result to :func:`kernelsym.analysis.normalised`
+        (e.g. ``(1-q/2)**3*(3*q/2+1)`` gets sigma_1 = 5/8).
         """
         from kernelsym.parse import parse_expression
 
         name = name or "user kernel"
-        kernel = cls(id or slug(name), name, parse_expression(text), support, references=references)
-        if normalise:
-            from kernelsym.analysis import normalised
-
-            kernel = normalised(kernel, 1)
-        return kernel
+        return cls(id or slug(name), name, parse_expression(text), support, references=references)
 
     @property
     def compact(self) -> bool:
@@ -142,10 +144,10 @@ class Kernel:
         w = sp.piecewise_fold(self.w.rewrite(sp.Piecewise))
         edges = [sp.Integer(0), *_knots(w, self.support), self.support]
         pieces: list[Piece] = []
-        for lo, hi in zip(edges[:-1], edges[1:]):
+        for lo, hi in zip(edges[:-1], edges[1:], strict=True):
             mid = lo + 1 if hi == sp.oo else (lo + hi) / 2
             expr = _branch_at(w, mid)
-            if pieces and sp.simplify(pieces[-1].expr - expr) == 0:
+            if pieces and _same(pieces[-1].expr, expr):
                 pieces[-1] = Piece(pieces[-1].lo, hi, pieces[-1].expr)
             else:
                 pieces.append(Piece(lo, hi, expr))

@@ -18,6 +18,7 @@ from __future__ import annotations
 import tomllib
 
 from kernelsym.errors import KernelError
+from kernelsym.analysis import normalised
 from kernelsym.kernel import Kernel
 
 _KEYS = {"name", "id", "support", "w", "normalise", "references"}
@@ -45,5 +46,6 @@ def loads(text: str, source: str = "<kernel file>") -> Kernel:
         refs = [refs]
     if not all(isinstance(r, str) for r in refs):
         raise KernelError(f"{source}: 'references' must be a list of strings")
-    return Kernel.from_expression(data["w"], str(support), name=data["name"], id=data.get("id"),
-                                  normalise=bool(data.get("normalise", False)), references=tuple(refs))
+    kernel = Kernel.from_expression(data["w"], str(support), name=data["name"], id=data.get("id"),
+                                    references=tuple(refs))
+    return normalised(kernel, 1) if data.get("normalise", False) else kernel

@@ -6,6 +6,7 @@ import pytest
 import sympy as sp
 
 from kernelsym import Kernel, KernelError, catalogue, q
+from kernelsym.analysis import normalised
 from kernelsym.kernelfile import loads
 
 R = sp.Rational
@@ -54,7 +55,7 @@ def test_other_symbols_and_undefined_at_zero_are_rejected():
 
 
 def test_from_expression_parses_safely_and_normalises():
-    k = Kernel.from_expression("(1-q/2)**3*(3*q/2+1)", support=2, name="Wendland C2 1D", normalise=True)
+    k = normalised(Kernel.from_expression("(1-q/2)**3*(3*q/2+1)", support=2, name="Wendland C2 1D"), 1)
     assert k.id == "wendland-c2-1d"
     assert sp.simplify(k.w - R(5, 8) * (1 - q / 2) ** 3 * (3 * q / 2 + 1)) == 0
     with pytest.raises(KernelError):
@@ -67,8 +68,9 @@ def test_kernels_pickle_for_worker_processes():
 
 
 def test_kernel_file_round_trip_and_errors():
-    text = 'name = "My tent"\nsupport = 1\nw = "Max(0, 1 - q)"\nreferences = ["me"]\n'
+    text = 'name = "My tent"\nsupport = 1\nw = "Max(0, 1 - q)**2"\nreferences = ["me"]\n'
     k = loads(text)
+    assert sp.simplify(loads(text + "normalise = true\n").w - R(3, 2) * k.w) == 0
     assert (k.id, k.name, k.support, k.references) == ("my-tent", "My tent", 1, ("me",))
     k_inf = loads('name = "g"\nsupport = "inf"\nw = "exp(-q**2)"\n')
     assert k_inf.support == sp.oo

@@ -73,6 +73,7 @@ def add_kernel_arguments(parser: argparse.ArgumentParser, many: bool = True) -> 
 
 def user_kernels(args) -> list:
     """The kernels given by --expr/--support and --file."""
+    from kernelsym.analysis import normalised
     from kernelsym.kernel import Kernel
     from kernelsym.kernelfile import loads
 
@@ -80,8 +81,8 @@ def user_kernels(args) -> list:
     if args.expr is not None:
         if args.support is None:
             raise KernelError("--expr needs --support R (the support radius in units of h, or 'inf')")
-        kernels.append(Kernel.from_expression(args.expr, args.support, name=args.name or "user kernel",
-                                              normalise=args.normalise))
+        kernel = Kernel.from_expression(args.expr, args.support, name=args.name or "user kernel")
+        kernels.append(normalised(kernel, 1) if args.normalise else kernel)
     elif args.support is not None:
         raise KernelError("--support goes with --expr TEXT")
     for path in args.file:
