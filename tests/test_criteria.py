@@ -1,0 +1,167 @@
+"""Criteria M, N, l1, l2 (Eqs. 5-12) against exact answers and against the numpy reference sums.
+
+Tolerances: partition of unity and symmetry 1e-14 (a sum of <= 7 terms of size <= 1, rounding only);
+Gaussian vs Poisson summation 1e-14; numba vs numpy reference 1e-13 (summation order differs).
+"""
+
+import math
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from kernelsym import catalogue
+from kernelsym.analysis import sigma
+from kernelsym.codegen import numeric
+from kernelsym.criteria import criteria, deviations, grid, point_sums, sums
+from kernelsym.errors import KernelError
+from kernelsym.kernel import Kernel
+from kernelsym.lattice import cutoff, reference_sums
+from kernelsym.symbols import q
+
+S = np.linspace(0.0, 1.0, 41)
+ALPHAS = np.array([0.8, 0.93, 1.0, 1.27, 1.5])
+
+
+def _numpy_kernel(kernel, dim):
+    """sigma_d w and sigma_d w' as numpy functions, straight from SymPy (independent of codegen)."""
+    sig = sigma(kernel, dim)
+    out = []
+    for order in (0, 1):
+        exprs = kernel.derivative(order) if order else [p.expr for p in kernel.pieces]
+        branches = [(sig * e, q < p.hi) for e, p in zip(exprs, kernel.pieces, strict=True) if p.hi != sp.oo]
+        tail = [(sig * exprs[-1], True)] if kernel.pieces[-1].hi == sp.oo else [(0, True)]
+        f = sp.lambdify(q, sp.Piecewise(*branches, *tail), "numpy")
+        out.append(lambda x, f=f: np.broadcast_to(f(x), np.shape(x)).astype(float))
+    return out
+
+
+def _gaussian_poisson(s, alpha, terms=12):
+    """M = 1 + 2 sum exp(-pi^2 a^2 m^2) cos(2 pi m s), N = alpha dM/ds (Poisson summation)."""
+    m = np.arange(1, terms + 1)[:, None, None]
+    s, alpha = np.asarray(s)[None, :, None], np.asarray(alpha)[None, None, :]
+    g = np.exp(-np.pi**2 * alpha**2 * m**2)
+    M = 1 + 2 * np.sum(g * np.cos(2 * np.pi * m * s), axis=0)
+    N = -4 * np.pi * alpha * np.sum(m * g * np.sin(2 * np.pi * m * s), axis=0)
+    return M, N
+
+
+@pytest.mark.parametrize("kernel_id", ["b-spline", "q-spline", "m5-quartic-spline"])
+def test_b_splines_are_a_partition_of_unity_at_alpha_1(kernel_id):
+    M, N = sums(catalogue.get(kernel_id), S, [1.0])
+    assert np.max(np.abs(M - 1)) <= 1e-14
+    assert np.max(np.abs(N)) <= 1e-14
+
+
+def test_gaussian_equals_poisson_summation():
+    M, N = sums(catalogue.get("gaussian"), S, ALPHAS)
+    M_exact, N_exact = _gaussian_poisson(S, ALPHAS)
+    assert np.max(np.abs(M - M_exact)) <= 1e-14
+    assert np.max(np.abs(N - N_exact)) <= 1e-14
+    assert np.max(np.abs(M - 1)) > 1e-4  # the test can fail: M != 1 at alpha = 0.8
+
+
+@pytest.mark.parametrize("kernel", catalogue.TABLE1, ids=lambda k: k.id)
+def test_n_vanishes_at_half_spacing_and_is_criterion_2_at_zero(kernel):
+    nk = numeric(kernel, 1)
+    _, N = sums(kernel, [0.0, 0.5], ALPHAS)
+    assert np.max(np.abs(N[1])) <= 1e-14
+    assert N[0] == pytest.approx(nk.dw(0.0) / ALPHAS, abs=1e-14)
+
+
+def test_n_at_zero_for_quadric_1_is_table_1_value_over_alpha():
+    _, N = sums(catalogue.get("quadric-1"), [0.0], ALPHAS)
+    assert N[0] == pytest.approx(-0.75 / ALPHAS, rel=1e-14)
+
+
+@pytest.mark.parametrize("kernel", catalogue.TABLE1, ids=lambda k: k.id)
+def test_numba_equals_numpy_reference_1d(kernel):
+    w, dw = _numpy_kernel(kernel, 1)
+    R = float(kernel.support) if kernel.compact else 7.0
+    M_ref, N_ref = reference_sums(w, dw, 1, S, ALPHAS, R)
+    M, N = sums(kernel, S, ALPHAS)
+    assert np.max(np.abs(M - M_ref)) <= 1e-13 and np.max(np.abs(N - N_ref)) <= 1e-13
+
+
+@pytest.mark.parametrize(("kernel_id", "dim", "direction"), [
+    ("b-spline", 2, None), ("cosine", 2, (1.0, 2.0)), ("q-spline", 3, None), ("quartic", 3, (1.0, 1.0, 1.0))])
+def test_numba_equals_numpy_reference_2d_3d(kernel_id, dim, direction):
+    kernel = catalogue.get(kernel_id)
+    w, dw = _numpy_kernel(kernel, dim)
+    s, alphas = np.array([0.0, 0.13, 0.5]), np.array([0.8, 1.5])
+    M_ref, N_ref = reference_sums(w, dw, dim, s, alphas, float(kernel.support), direction)
+    M, N = sums(kernel, s, alphas, dim, direction)
+    assert np.max(np.abs(M - M_ref)) <= 1e-13 and np.max(np.abs(N - N_ref)) <= 1e-13
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_gaussian_factorises_on_square_and_cubic_lattices(dim):
+    gaussian = catalogue.get("gaussian")
+    M1, N1 = sums(gaussian, S, ALPHAS)
+    M0, _ = sums(gaussian, [0.0], ALPHAS)
+    M, N = sums(gaussian, S, ALPHAS, dim)
+    assert np.max(np.abs(M - M1 * M0 ** (dim - 1))) <= 1e-14
+    assert np.max(np.abs(N - N1 * M0 ** (dim - 1))) <= 1e-14
+
+
+def test_gaussian_along_the_diagonal_factorises():
+    gaussian = catalogue.get("gaussian")
+    M1, N1 = sums(gaussian, S / math.sqrt(2), ALPHAS)
+    M, N = sums(gaussian, S, ALPHAS, 2, (1.0, 1.0))
+    assert np.max(np.abs(M - M1**2)) <= 1e-14
+    assert np.max(np.abs(N - N1 * M1)) <= 1e-14
+
+
+def test_grid_of_the_paper():
+    g = grid()
+    assert (g.m, g.n, g.uniform) == (51, 71, True)
+    assert g.s[0] == 0.0 and g.s[-1] == 0.5 and g.alpha[0] == 0.8 and g.alpha[-1] == 1.5
+    assert g.alpha[3] == 0.83 and np.allclose(np.diff(g.alpha), 0.01, rtol=0, atol=1e-12)
+    uneven = grid(0.03)
+    assert not uneven.uniform and uneven.s[-2:].tolist() == [0.48, 0.5] and uneven.alpha[-2:].tolist() == [1.49, 1.5]
+
+
+@pytest.mark.parametrize("step", [0.0, -0.01, 0.6, float("nan"), float("inf")])
+def test_bad_step_is_an_error(step):
+    with pytest.raises(KernelError):
+        grid(step)
+
+
+def test_deviations_are_rms_of_m_minus_1_and_n():
+    l1, l2 = deviations(np.array([[1.0, 1.3], [0.6, 1.0]]), np.array([[0.0, 3.0], [4.0, 0.0]]))
+    assert l1 == pytest.approx(0.25) and l2 == pytest.approx(2.5)
+
+
+def test_criteria_result_and_worst_points():
+    res = criteria(catalogue.get("quadric-1"), grid(0.05))
+    l1, l2 = deviations(res.M, res.N)
+    assert (res.l1, res.l2) == (l1, l2) and res.M.shape == (11, 15)
+    assert res.worst_N.u == 0.0 and res.worst_N.alpha == 0.8 and res.worst_N.value == pytest.approx(-0.75 / 0.8)
+    assert abs(res.worst_M.value - 1) == pytest.approx(np.max(np.abs(res.M - 1)))
+    assert not res.normalised_for_criteria and res.sigma_1 == 1.0
+
+
+def test_unnormalised_kernel_is_normalised_for_the_criteria():
+    """Wendland C2 in 1D is the Quartic kernel without its 5/8: same M and N once normalised."""
+    g = grid(0.05)
+    wendland, quartic = criteria(catalogue.get("wendland-c2-1d"), g), criteria(catalogue.get("quartic"), g)
+    assert wendland.normalised_for_criteria and wendland.sigma_1 == 0.625
+    assert np.max(np.abs(wendland.M - quartic.M)) <= 1e-15 and wendland.l2 == pytest.approx(quartic.l2, rel=1e-13)
+
+
+def test_point_sums_and_bad_alpha():
+    [(u, a, M, N)] = point_sums(catalogue.get("b-spline"), [(0.3, 1.0)])
+    assert (u, a) == (0.3, 1.0) and M == pytest.approx(1.0, abs=1e-14) and N == pytest.approx(0.0, abs=1e-14)
+    with pytest.raises(KernelError):
+        sums(catalogue.get("b-spline"), [0.1], [0.0])
+    with pytest.raises(KernelError):
+        sums(catalogue.get("b-spline"), [0.1], [1.0], 2, (0.0, 0.0))
+
+
+def test_infinite_support_cutoff():
+    nk = numeric(catalogue.get("gaussian"), 1)
+    qc = cutoff(nk.w, nk.support)
+    assert nk.w(qc) < 1e-17 * nk.w(0.0) <= nk.w(qc - 0.25)
+    slow = Kernel.from_expression("1/(1 + q**2)**2", "inf", name="slow tail")
+    with pytest.raises(KernelError, match="decays too slowly"):
+        sums(slow, [0.0], [1.0])
