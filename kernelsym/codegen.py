@@ -1,7 +1,7 @@
 """Code generation: a kernel's exact pieces printed as a numba module, written to a cache and imported.
 
 For a kernel and a dimension d the generated module holds scalar ``@njit(cache=True)`` functions of
-the dim-normalised kernel (sigma_d from :func:`kernelsym.analysis.sigma`)
+the dim-normalised kernel (sigma_d from :func:`kernelsym.normalisation.sigma`)
 
 .. math:: w_d(q) = \\sigma_d w(q), \\qquad w_d'(q), \\qquad w_d''(q), \\qquad q \\ge 0,
 
@@ -27,7 +27,7 @@ its own file: ``k_<id>_d<dim>_<sha256[:12]>.py`` in ``$KERNELSYM_CACHE`` (defaul
 ``~/.cache/kernelsym/codegen``), written atomically (tempfile + ``os.replace``; processes may
 race) and imported with importlib, so that numba's ``cache=True`` finds it again in the next
 process. A small index file, keyed by the kernel's exact data (and the sources of this module,
-:mod:`kernelsym.kernel`, :mod:`kernelsym.analysis` and the SymPy version), points to the module, so
+:mod:`kernelsym.kernel`, the normalisation modules and the SymPy version), points to the module, so
 a warm process skips SymPy altogether. This cache directory is the only place the library writes
 to, and only this module writes there.
 """
@@ -311,7 +311,7 @@ def _plain(text: str) -> str:
 
 def generate_source(kernel: Kernel, dim: int = 1) -> str:
     """The Python source of the numeric module of ``kernel`` in ``dim`` dimensions (deterministic)."""
-    from kernelsym.analysis import sigma as exact_sigma
+    from kernelsym.normalisation import sigma as exact_sigma
 
     sig = exact_sigma(kernel, dim)
     name = _plain(kernel.name)
@@ -362,11 +362,14 @@ def _write_atomic(path: Path, text: str) -> None:
 @lru_cache(maxsize=1)
 def _generator_digest() -> str:
     """A digest of everything the generated source depends on besides the kernel's data."""
-    import kernelsym.analysis
+    import kernelsym.exact
+    import kernelsym.integrals
     import kernelsym.kernel
+    import kernelsym.normalisation
 
     digest = hashlib.sha256(sp.__version__.encode())
-    for module in (sys.modules[__name__], kernelsym.kernel, kernelsym.analysis):
+    for module in (sys.modules[__name__], kernelsym.kernel, kernelsym.normalisation, kernelsym.integrals,
+                   kernelsym.exact):
         digest.update(Path(module.__file__).read_bytes())
     return digest.hexdigest()
 

@@ -18,8 +18,8 @@ from __future__ import annotations
 import tomllib
 
 from kernelsym.errors import KernelError
-from kernelsym.analysis import normalised
 from kernelsym.kernel import Kernel
+from kernelsym.normalisation import normalised
 
 _KEYS = {"name", "id", "support", "w", "normalise", "references"}
 

@@ -1,7 +1,7 @@
 """``kernelsym analyse``: the exact analysis of kernels (normalisation, moments, Eq. 3 and 8, smoothness, sign).
 
 The work is :func:`kernelsym.analysis.analyse`; this module only selects kernels, adds the
-Fourier sign (when :mod:`kernelsym.fourier` is there) and prints a table or JSON.
+Fourier sign (:func:`kernelsym.fourier.fourier_sign`) and prints a table or JSON.
 """
 
 from __future__ import annotations
@@ -18,13 +18,13 @@ def add_arguments(parser) -> None:
     add_json_argument(parser)
 
 
-def _fourier(kernel) -> dict | None:
-    """{"1": ..., "2": ..., "3": ...} from kernelsym.fourier.fourier_sign, None without that module."""
-    try:
-        from kernelsym.fourier import fourier_sign
-    except ImportError:
-        return None
+def _fourier(kernel) -> dict:
+    """{"1": ..., "2": ..., "3": ...} from kernelsym.fourier.fourier_sign; {"error": ...} in a dimension where it fails.
+
+    The transform raises KernelError where it is not defined (e.g. the super-Gaussian's 3D transform is 0 at k = 0).
+    """
     from kernelsym.errors import KernelError
+    from kernelsym.fourier import fourier_sign
 
     result = {}
     for dim in (1, 2, 3):
@@ -40,9 +40,7 @@ def record(kernel, dim: int) -> dict:
     from kernelsym.analysis import analyse, to_json
 
     data = to_json(analyse(kernel), dim)
-    fourier = _fourier(kernel)
-    if fourier is not None:
-        data["fourier"] = fourier
+    data["fourier"] = _fourier(kernel)
     return data
 
 

@@ -64,7 +64,8 @@ def add_kernel_arguments(parser: argparse.ArgumentParser, many: bool = True) -> 
     if many:
         parser.add_argument("kernels", nargs="*", metavar="KERNEL", help="catalogue ids (see 'kernelsym list')")
         parser.add_argument("--all", action="store_true", help="every catalogue kernel")
-    parser.add_argument("--expr", metavar="TEXT", help="a user kernel w(q), e.g. 'Piecewise(((1-q/2)**3, q < 2), (0, True))'")
+    parser.add_argument("--expr", metavar="TEXT",
+                        help="a user kernel w(q), e.g. 'Piecewise(((1-q/2)**3, q < 2), (0, True))'")
     parser.add_argument("--support", metavar="R", help="support radius of --expr in units of h ('inf' for infinite)")
     parser.add_argument("--name", metavar="NAME", help="display name of the --expr kernel")
     parser.add_argument("--normalise", action="store_true", help="multiply the --expr shape by its exact sigma_1")
@@ -73,9 +74,9 @@ def add_kernel_arguments(parser: argparse.ArgumentParser, many: bool = True) -> 
 
 def user_kernels(args) -> list:
     """The kernels given by --expr/--support and --file."""
-    from kernelsym.analysis import normalised
     from kernelsym.kernel import Kernel
     from kernelsym.kernelfile import loads
+    from kernelsym.normalisation import normalised
 
     kernels = []
     if args.expr is not None:
@@ -171,6 +172,6 @@ def table(rows: list[list[str]], header: list[str]) -> str:
     """A plain-text table with aligned columns."""
     cells = [header] + rows
     widths = [max(len(str(r[i])) for r in cells) for i in range(len(header))]
-    lines = ["  ".join(str(c).ljust(w) for c, w in zip(r, widths)).rstrip() for r in cells]
+    lines = ["  ".join(str(c).ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in cells]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)
