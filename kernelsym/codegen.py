@@ -40,7 +40,6 @@ import math
 import os
 import re
 import sys
-import tempfile
 from dataclasses import dataclass
 from functools import cache, lru_cache
 from pathlib import Path
@@ -51,6 +50,7 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from kernelsym.errors import KernelError
 from kernelsym.kernel import Kernel
+from kernelsym.outfiles import write_atomic
 from kernelsym.symbols import q
 
 __all__ = ["NumericKernel", "cache_dir", "generate_source", "numeric"]
@@ -347,18 +347,6 @@ def _module_name(kernel_id: str, dim: int, digest: str) -> str:
     return f"k_{re.sub(r'[^A-Za-z0-9]', '_', kernel_id)}_d{dim}_{digest[:12]}"
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 @lru_cache(maxsize=1)
 def _generator_digest() -> str:
     """A digest of everything the generated source depends on besides the kernel's data."""
@@ -402,8 +390,8 @@ def _module_path(kernel: Kernel, dim: int) -> Path:
     source = generate_source(kernel, dim)
     path = cache_dir() / f"{_module_name(kernel.id, dim, hashlib.sha256(source.encode()).hexdigest())}.py"
     if not path.is_file() or path.read_text(encoding="utf-8") != source:
-        _write_atomic(path, source)
-    _write_atomic(index, path.name + "\n")
+        write_atomic(path, source)
+    write_atomic(index, path.name + "\n")
     return path
 
 

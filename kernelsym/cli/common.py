@@ -7,16 +7,14 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import json
-import math
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 from kernelsym.errors import KernelError
+from kernelsym.outfiles import dumps, write_atomic
 
 EXIT_OK, EXIT_USAGE, EXIT_UNSTABLE = 0, 2, 3
+__all__ = ["dumps", "write_atomic"]  # re-exported for the CLIs
 
 
 class UsageError(Exception):
@@ -122,39 +120,6 @@ def add_json_argument(parser: argparse.ArgumentParser) -> None:
     """``--json`` (stdout), ``--json -`` (stdout) or ``--json FILE``."""
     parser.add_argument("--json", nargs="?", const="-", metavar="FILE|-",
                         help="write the result as JSON to FILE, or to stdout with '-' or no value")
-
-
-def _clean(value):
-    """JSON cannot hold NaN or infinity: write them as null."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {str(k): _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if hasattr(value, "item") and not isinstance(value, (str, bytes)):
-        return _clean(value.item())
-    return value
-
-
-def dumps(data) -> str:
-    """Deterministic JSON text (keys in insertion order, no NaN)."""
-    return json.dumps(_clean(data), indent=2, allow_nan=False) + "\n"
-
-
-def write_atomic(path: str | Path, data: str | bytes) -> None:
-    """Write a file so that an interrupt never leaves it half written."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    mode = "wb" if isinstance(data, bytes) else "w"
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8"})) as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def emit_json(data, dest: str | None) -> None:
