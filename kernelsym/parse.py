@@ -15,14 +15,22 @@ and its column.
 
 SymPy computes eagerly, so ``9**9**9**9`` or ``exp(10**9*log(10))`` could run for ever.  The
 text length, the nesting depth, decimal exponents, numeric exponents (at most 64 in absolute
-value), the size of every number a power or root could produce, the number of Piecewise
-comparisons (SymPy turns merged conditions into normal forms that grow exponentially) and of
-Abs/Min/Max calls (slow sign queries) are all bounded before SymPy is called.
+value), the size of every number a power or root could produce, the magnitude of constants, the
+number of Piecewise comparisons (SymPy turns merged conditions into normal forms that grow
+exponentially) and of Abs/Min/Max calls (slow sign queries) are all bounded before SymPy is
+called.  Some SymPy assumption queries stay slow even on short input (the sign of
+``1/(q**64 - q - 1)`` factors the polynomial), so building also has a wall-clock limit of a few
+seconds, enforced with SIGALRM when parsing runs in the main thread of a POSIX process.
 """
 
 import ast
+import cmath
+import contextlib
+import math
 import operator
 import re
+import signal
+import threading
 import warnings
 
 import sympy as sp
@@ -38,6 +46,8 @@ _MAX_EXPONENT = 64
 _MAX_POWER_BITS = 10_000
 _MAX_ROOT_BITS = 1_000
 _MAX_DECIMAL_EXPONENT = 300
+_MAX_MAGNITUDE = 1e300  # SymPy's numerical sign tests on larger constants, e.g. cos(exp(1e264)), never end
+_MAX_SECONDS = 5.0  # wall-clock limit on building, for SymPy's slow assumption queries (main thread only)
 _MAX_COMPARISONS = 12  # SymPy merges Piecewise conditions into normal forms that grow exponentially
 
 _NAMES = {"q": q, "pi": sp.pi, "E": sp.E}
@@ -61,6 +71,18 @@ _ALLOWED = (
 _ARITHMETIC = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv}
 _BAD_OPERATORS = {ast.FloorDiv: "//", ast.Mod: "%", ast.MatMult: "@", ast.LShift: "<<", ast.RShift: ">>"}
 _COMPARISONS = {ast.Lt: sp.Lt, ast.LtE: sp.Le, ast.Gt: sp.Gt, ast.GtE: sp.Ge}
+#: complex floating-point shadows of the constants and functions, to estimate constants cheaply
+_APPROXIMATE_NAMES = {"pi": math.pi, "E": math.e}
+_APPROXIMATE_FUNCTIONS = {
+    **{name: getattr(cmath, name) for name in ("exp", "log", "sqrt", "sin", "cos", "tan", "sinh", "cosh", "tanh")},
+    **{name: getattr(cmath, name) for name in ("asin", "acos", "atan")},
+    "ln": cmath.log,
+    "cbrt": lambda z: z ** (1 / 3),
+    "Abs": abs,
+    "abs": abs,
+    "Min": lambda *zs: min(zs, key=lambda z: z.real),
+    "Max": lambda *zs: max(zs, key=lambda z: z.real),
+}
 _DECIMAL = re.compile(r"(\d*)(?:\.(\d*))?(?:[eE]([+-]?\d+))?")
 _NOT_FINITE = (sp.zoo, sp.nan, sp.oo, -sp.oo, sp.I)
 
@@ -103,13 +125,22 @@ def parse_expression(text: str) -> sp.Expr:
         raise KernelError("the expression contains a null byte: remove it") from None
     except (RecursionError, MemoryError):
         raise KernelError(f"the expression is nested too deeply: at most {_MAX_DEPTH} levels") from None
-    expr = _Builder(source).build(tree.body)
+    try:
+        with _time_limit(_MAX_SECONDS):
+            expr = _Builder(source).build(tree.body)
+            powers = _rational_powers(expr)
+            too_large = _bits(expr) > _MAX_POWER_BITS or any(abs(p.exp) > _MAX_EXPONENT for p in powers)
+    except _Timeout:
+        raise KernelError(f"'{_short(source)}' took over {_MAX_SECONDS:g} s to build: write it more simply") from None
     if not isinstance(expr, sp.Expr) or not expr.free_symbols <= {q}:
         raise KernelError(f"'{_short(source)}' is not an expression in q: {_ALLOWED}")
-    if _bits(expr) > _MAX_POWER_BITS or any(abs(p.exp) > _MAX_EXPONENT for p in _rational_powers(expr)):
+    if too_large:
         raise KernelError(f"'{_short(source)}' makes numbers or powers too large: write it in a simpler form")
     if expr.has(*_NOT_FINITE):
-        raise KernelError(f"'{_short(source)}' is not finite and real (it is {_short(expr)}): check divisions by 0")
+        raise KernelError(
+            f"'{_short(source)}' is not finite and real (it is {_short(expr)}): look for a division by zero, "
+            "log(0), the root of a negative number or a Piecewise with no true condition"
+        )
     return expr
 
 
@@ -160,6 +191,8 @@ class _Builder:
         self.depth = 0
         self.comparisons = 0
         self.costly_calls = 0
+        self.in_condition = False
+        self.approximations: dict[ast.AST, complex | None] = {}
 
     def where(self, node: ast.AST, offset: int | None = None) -> str:
         """Return ``'column C'`` (1-based characters, with the line if there are several)."""
@@ -195,15 +228,28 @@ class _Builder:
             method = getattr(self, "on_" + type(node).__name__, None)
             if method is None:
                 raise self.refuse(node, f"{_describe(node)} '{self.token(node)}'")
-            return method(node)
+            result = method(node)
+            self.check_magnitude(node)
+            return result
         except KernelError:
             raise
-        except (TypeError, ValueError, ArithmeticError, AttributeError) as exc:
-            raise KernelError(f"cannot build '{self.token(node)}' at {self.where(node)}: {exc}") from None
         except RecursionError:
             raise KernelError(f"the expression is nested too deeply: at most {_MAX_DEPTH} levels") from None
+        except Exception as exc:  # SymPy refusing the input (TypeError, ValueError, NotImplementedError, ...)
+            message = _short(f"{type(exc).__name__}: {exc}".replace("\n", " "), 120)
+            raise KernelError(f"cannot build '{self.token(node)}' at {self.where(node)}: {message}") from None
         finally:
             self.depth -= 1
+
+    def check_magnitude(self, node: ast.AST) -> None:
+        """Estimate a constant ``node`` in floating point (from its children) and refuse huge ones."""
+        value = _approximate(node, self.approximations)
+        self.approximations[node] = value
+        if value is not None and not (cmath.isfinite(value) and abs(value) <= _MAX_MAGNITUDE):
+            raise KernelError(
+                f"the constant '{self.token(node)}' at {self.where(node)} is too large: constants must stay "
+                f"below {_MAX_MAGNITUDE:g} in absolute value"
+            )
 
     def on_Name(self, node: ast.Name):
         if node.id in _NAMES:
@@ -294,6 +340,8 @@ class _Builder:
         if starred:
             raise self.refuse(starred[0], "'*' unpacking", f"call {name} with plain arguments only")
         if name == "Piecewise":
+            if self.in_condition:  # SymPy would rewrite the condition with its slow set machinery
+                raise self.refuse(node, "Piecewise inside a condition", "compare q with plain expressions")
             return self.piecewise(node)
         if name not in _FUNCTIONS:
             if name in _NAMES:
@@ -356,7 +404,11 @@ class _Builder:
             raise KernelError(
                 f"too many comparisons at {self.where(node)}: the conditions may use at most {_MAX_COMPARISONS}"
             )
-        terms = [self.build(node.left)] + [self.build(c) for c in node.comparators]
+        self.in_condition = True
+        try:
+            terms = [self.build(node.left)] + [self.build(c) for c in node.comparators]
+        finally:
+            self.in_condition = False
         parts = []
         for op, left, right in zip(node.ops, terms, terms[1:], strict=False):
             if type(op) not in _COMPARISONS:
@@ -390,6 +442,66 @@ def _describe(node: ast.AST) -> str:
     return names.get(type(node), type(node).__name__.lower())
 
 
+class _Timeout(BaseException):
+    """Raised by the handler of :func:`_time_limit`; not an Exception, so SymPy cannot swallow it."""
+
+
+@contextlib.contextmanager
+def _time_limit(seconds: float):
+    """Interrupt the body with :class:`_Timeout` after ``seconds`` (then every 0.1 s until it ends).
+
+    Only possible in the main thread on POSIX and when no other interval timer runs; elsewhere the
+    body runs unlimited and only the static bounds apply.
+    """
+    usable = hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
+    if not usable or signal.getitimer(signal.ITIMER_REAL) != (0.0, 0.0):
+        yield
+        return
+    active = [True]
+
+    def handler(signum, frame):
+        if active[0]:
+            raise _Timeout
+
+    previous = signal.signal(signal.SIGALRM, handler)
+    signal.setitimer(signal.ITIMER_REAL, seconds, 0.1)
+    try:
+        yield
+    finally:
+        active[0] = False
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def _approximate(node: ast.AST, known: dict) -> complex | None:
+    """Value of a constant node in complex floating point, from the values ``known`` for its children.
+
+    None if the node depends on q, is a Piecewise, or has no finite value (e.g. 1/0: SymPy's zoo is
+    refused later); infinity if the value overflows.
+    """
+    try:
+        if isinstance(node, ast.Constant):
+            return complex(node.value)
+        if isinstance(node, ast.Name):
+            value = _APPROXIMATE_NAMES.get(node.id)
+            return None if value is None else complex(value)
+        if isinstance(node, ast.UnaryOp):
+            value = known.get(node.operand)
+            return None if value is None else (-value if isinstance(node.op, ast.USub) else value)
+        if isinstance(node, ast.BinOp):
+            left, right = known.get(node.left), known.get(node.right)
+            function = {**_ARITHMETIC, ast.Pow: operator.pow}[type(node.op)]
+            return None if left is None or right is None else complex(function(left, right))
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in _APPROXIMATE_FUNCTIONS:
+            args = [known.get(arg) for arg in node.args]
+            return None if None in args else complex(_APPROXIMATE_FUNCTIONS[node.func.id](*args))
+    except OverflowError:
+        return complex(math.inf)
+    except (ZeroDivisionError, ValueError):
+        return None
+    return None
+
+
 def _bits(expr: sp.Basic) -> int:
     """Bound the size in bits of the numbers in ``expr`` (numerators plus denominators)."""
     return sum(int(r.p).bit_length() + int(r.q).bit_length() for r in expr.atoms(sp.Rational)) + 1
@@ -405,7 +517,7 @@ def _root_bits(expr: sp.Basic) -> int:
     return sum(_bits(p.base) for p in _rational_powers(expr) if p.base.is_Rational and not p.exp.is_integer)
 
 
-def _short(value: object) -> str:
+def _short(value: object, limit: int = 40) -> str:
     """Shorten a number or token for an error message."""
     text = str(value)
-    return text if len(text) <= 40 else text[:37] + "..."
+    return text if len(text) <= limit else text[: limit - 3] + "..."

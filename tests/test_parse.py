@@ -6,6 +6,8 @@ import cmath
 import contextlib
 import importlib
 import operator
+import signal
+import threading
 import time
 from pathlib import Path
 from unittest import mock
@@ -157,6 +159,11 @@ REJECTED = [
     ("+".join(f"Abs(q - {i})" for i in range(9)), "Abs, Min and Max"),
     ("Piecewise(" + ",".join(f"(q, {i} < q < {i + 1})" for i in range(7)) + ")", "comparisons"),
     ("Piecewise((q, q < 1/0))", "q < 1/0"),
+    ("Piecewise((q, Piecewise((1, q < 1), (0, True)) < 1))", "Piecewise inside a condition"),
+    ("q - sqrt(cos(exp(1e264)))", "exp(1e264)"),
+    ("1e300*10", "too large"),
+    ("exp(1000)", "too large"),
+    ("1" * 400, "too large"),
 ]
 
 
@@ -202,6 +209,26 @@ def test_allowed_bounds_still_work():
     assert parse_expression("+".join(["q"] * 90)) == 90 * q
     quintic = "Piecewise(" + ",".join(f"((3 - q)**5 - {i}, {i} <= q < {i + 1})" for i in range(3)) + ", (0, True))"
     assert isinstance(parse_expression(quintic), sp.Piecewise)
+
+
+@pytest.mark.skipif(not hasattr(signal, "setitimer"), reason="the time limit needs POSIX interval timers")
+def test_slow_sympy_evaluation_hits_the_time_limit(monkeypatch):
+    monkeypatch.setattr(parse, "_MAX_SECONDS", 0.2)
+    start = time.perf_counter()
+    with pytest.raises(KernelError, match="took over 0.2 s"):
+        parse_expression("sqrt(1/(q**64 - q - 1)) + sqrt(1/(q**64 - q - 3))")
+    assert time.perf_counter() - start < 2.0
+    assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
+    assert signal.getsignal(signal.SIGALRM) in (signal.SIG_DFL, None)
+    assert parse_expression("1 - q") == 1 - q
+
+
+def test_parsing_works_outside_the_main_thread():
+    results = []
+    thread = threading.Thread(target=lambda: results.append(parse_expression("Piecewise((1 - q, q < 1), (0, True))")))
+    thread.start()
+    thread.join()
+    assert results == [sp.Piecewise((1 - q, q < 1), (0, True))]
 
 
 # --- parse_support -------------------------------------------------------------------------------
@@ -473,7 +500,9 @@ def test_round_trip_matches_reference(pair):
     if reference.has(sp.zoo, sp.nan, sp.oo, -sp.oo, sp.I):
         assert isinstance(result, KernelError)
         return
-    assert not isinstance(result, KernelError), f"{text!r}: {result}"
+    if isinstance(result, KernelError):  # only allowed for constants such as exp(exp(9)) beyond 1e300
+        assert "too large" in str(result), f"{text!r}: {result}"
+        return
     assert result == reference
     try:
         expected = _value_at_07(reference)
