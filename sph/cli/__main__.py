@@ -1,0 +1,5 @@
+"""``python -m sph.cli``."""
+
+from sph.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,171 @@
+"""``sph shocktube``: run the paper's shock tube (Sect. 5) with one kernel, or reproduce Fig. 7."""
+
+from __future__ import annotations
+
+import math
+
+from kernelsym.cli.common import (
+    EXIT_OK,
+    EXIT_UNSTABLE,
+    UsageError,
+    add_json_argument,
+    add_kernel_arguments,
+    emit_json,
+    table,
+    user_kernels,
+    write_atomic,
+)
+
+HELP = "run the 1D SPH shock tube (paper Sect. 5) and compare with the exact solution"
+PAPER_KERNELS = ("q-spline", "quadric-1", "quadric-2", "quartic")
+FIELDS = ("density", "pressure", "velocity", "energy")
+
+
+def add_arguments(parser) -> None:
+    """Kernel choice, scene and solver options, outputs."""
+    parser.add_argument("--kernel", metavar="ID", help="catalogue kernel id (default b-spline; see 'kernelsym list')")
+    add_kernel_arguments(parser, many=False)
+    parser.add_argument("--particles", type=int, default=400, metavar="N",
+                        help="number of real particles, a multiple of 5 (default 400; the scene scales by 400/N)")
+    parser.add_argument("--h", type=float, metavar="H", help="smoothing length (default 0.015 * 400/N)")
+    parser.add_argument("--dt", type=float, metavar="DT", help="time step (default 0.003 * 400/N)")
+    parser.add_argument("--steps", type=int, metavar="S", help="number of steps (default round(t_end / dt))")
+    parser.add_argument("--t-end", type=float, default=0.15, metavar="T", help="end time when --steps is not given")
+    parser.add_argument("--visc-alpha", type=float, default=1.0, metavar="A", help="viscosity alpha (default 1)")
+    parser.add_argument("--visc-beta", type=float, default=1.0, metavar="B", help="viscosity beta (default 1)")
+    parser.add_argument("--boundary", choices=("ghost", "none"), default="ghost",
+                        help="fixed ghost particles beyond the ends (default), or none")
+    parser.add_argument("--placement", choices=("cell", "edge"), default="cell",
+                        help="particles at cell centres (default) or the left column ending at x = 0")
+    parser.add_argument("--backend", choices=("numba", "reference"), default="numba",
+                        help="numba pair loops (default) or the numpy all-pairs reference (small N)")
+    parser.add_argument("--cutoff", type=float, metavar="C",
+                        help="truncation radius in units of h for infinite-support kernels (default 3)")
+    parser.add_argument("--window", type=float, nargs=2, default=(-0.4, 0.4), metavar=("LO", "HI"),
+                        help="where the error norms are taken (default -0.4 0.4)")
+    parser.add_argument("--threads", type=int, metavar="T", help="numba threads (default: 1 below 2048 particles)")
+    add_json_argument(parser)
+    parser.add_argument("--target-error", type=float, metavar="E",
+                        help="run the cheapest swept kernel and N whose density L1 <= E (see 'sph sweep')")
+    parser.add_argument("--sweep", metavar="FILE",
+                        help="with --target-error: a saved 'sph sweep --json FILE' (default: run the default sweep)")
+    parser.add_argument("--plot", metavar="FILE", help="write the four profiles with the exact solution (png/pdf)")
+    parser.add_argument("--paper", action="store_true",
+                        help="Fig. 7: the paper's four kernels (q-spline, quadric-1, quadric-2, quartic); needs --out")
+    parser.add_argument("--out", metavar="DIR", help="with --paper: where the figure and error table go")
+
+
+def _kernels(args) -> list:
+    from kernelsym import catalogue
+
+    users = user_kernels(args)
+    if args.paper:
+        if users or args.kernel:
+            raise UsageError("--paper runs the paper's four kernels: leave out --kernel, --expr and --file")
+        if not args.out:
+            raise UsageError("--paper needs --out DIR for the figure and the error table")
+        return [catalogue.get(k) for k in PAPER_KERNELS]
+    if args.out:
+        raise UsageError("--out goes with --paper")
+    if len(users) + bool(args.kernel) > 1:
+        raise UsageError("give one kernel: --kernel ID, --expr TEXT --support R, or --file F")
+    return users or [catalogue.get(args.kernel or "b-spline")]
+
+
+def _options(args) -> dict:
+    lo, hi = args.window
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise UsageError(f"--window needs two finite numbers LO < HI, got {lo} {hi}")
+    return {"particles": args.particles, "h": args.h, "dt": args.dt, "steps": args.steps, "t_end": args.t_end,
+            "visc_alpha": args.visc_alpha, "visc_beta": args.visc_beta, "boundary": args.boundary,
+            "placement": args.placement, "backend": args.backend, "cutoff": args.cutoff, "window": (lo, hi),
+            "threads": args.threads}
+
+
+def _num(value, fmt=".3e") -> str:
+    return "-" if value is None else format(value, fmt)
+
+
+def summary_text(s: dict) -> str:
+    """A readable summary of one run's JSON dict."""
+    lines = [f"shock tube: {s['name']} [{s['kernel']}], {s['particles']} particles, h = {s['h']:g}, "
+             f"dt = {s['dt']:g}, {s['steps']} steps (t = {s['t_end']:g}), Courant {s['courant']:.3f}",
+             f"backend {s['backend']}, boundary {s['boundary']}, placement {s['placement']}, cut-off {s['cutoff']:g} h"
+             + (f" (lost mass {s['lost_mass_fraction']:.2e})" if s["lost_mass_fraction"] else "")]
+    if s["status"] == "ok":
+        lines.append("status: ok")
+    else:
+        f = s["failure"]
+        lines.append(f"status: UNSTABLE at step {f['step']} (t = {f['time']:g}), particle {f['particle']}: "
+                     f"{f['reason']}")
+    rows = [[f, _num(s["errors"][f]["L1"]), _num(s["errors"][f]["L2"]), _num(s["errors"][f]["Linf"])] for f in FIELDS]
+    lines += [f"errors in [{s['window'][0]:g}, {s['window'][1]:g}]:", table(rows, ["field", "L1", "L2", "Linf"])]
+    exact = s["exact"]
+    lines.append(f"shock position {_num(s['shock_position'], '.4f')} (exact {_num(exact['shock_position'], '.4f')}), "
+                 f"p* = {exact['p_star']:.5f}, u* = {exact['u_star']:.5f}")
+    c = s["conservation"]
+    lines.append(f"conservation (relative): mass {_num(c['mass'], '.1e')}, momentum {_num(c['momentum'], '.1e')}, "
+                 f"energy {_num(c['energy'], '.1e')}")
+    t = s["timing"]
+    lines.append(f"timing: compile {t['compile_s']:.2f} s, run {t['run_s']:.4f} s, {t['pairs']} pairs, "
+                 f"{_num(t['ns_per_pair'], '.1f')} ns/pair, {s['threads']} thread(s)")
+    return "\n".join(lines)
+
+
+def paper_table(summaries: list[dict]) -> tuple[list[list[str]], list[str]]:
+    """Rows and header of the error table (L1 of each field, shock position)."""
+    header = ["kernel", "status"] + [f"{f} L1" for f in FIELDS] + ["shock x"]
+    rows = [[s["kernel"], s["status"]] + [_num(s["errors"][f]["L1"]) for f in FIELDS]
+            + [_num(s["shock_position"], ".4f")] for s in summaries]
+    return rows, header
+
+
+def _csv(summaries: list[dict]) -> str:
+    cols = [f"{f}_{n}" for f in FIELDS for n in ("L1", "L2", "Linf")]
+    lines = [",".join(["kernel", "status", *cols, "shock_position"])]
+    for s in summaries:
+        values = [s["errors"][f][n] for f in FIELDS for n in ("L1", "L2", "Linf")] + [s["shock_position"]]
+        lines.append(",".join([s["kernel"], s["status"], *("" if v is None else repr(v) for v in values)]))
+    return "\n".join(lines) + "\n"
+
+
+def _write_paper(out, results, summaries) -> None:
+    from pathlib import Path
+
+    from kernelsym.cli.common import dumps
+    from sph import plotting
+
+    out = Path(out)
+    write_atomic(out / "errors.json", dumps({"kernels": summaries}))
+    write_atomic(out / "errors.csv", _csv(summaries))
+    for suffix in (".png", ".pdf"):
+        fig = plotting.figure7(results, results[0].solution, summaries[0]["t_end"], summaries[0]["window"])
+        plotting.save(fig, out / f"fig7{suffix}")
+
+
+def run(args) -> int:
+    """Run, print or write the results; exit 3 when a run went unstable."""
+    from sph.cli.sweep import target_choice
+    from sph.run import run_shocktube
+
+    choice = target_choice(args)  # --target-error: sets the kernel, N and dt
+    kernels, options = _kernels(args), _options(args)
+    results = [run_shocktube(k, **options) for k in kernels]
+    summaries = [r.to_json() for r in results]
+    quiet = args.json == "-"
+    if args.paper:
+        _write_paper(args.out, results, summaries)
+        emit_json({"kernels": summaries}, args.json)
+        if not quiet:
+            print(table(*paper_table(summaries)))
+            print(f"wrote {args.out}/fig7.png, fig7.pdf, errors.json, errors.csv")
+    else:
+        emit_json(summaries[0] if choice is None else {**summaries[0], "choice": choice}, args.json)
+        if args.plot:
+            from sph import plotting
+
+            plotting.save(plotting.figure7(results, results[0].solution, summaries[0]["t_end"],
+                                           summaries[0]["window"]), args.plot)
+        if not quiet:
+            print(summary_text(summaries[0]) + ("" if choice is None else f"\nchoice: {choice['reason']}"))
+    return EXIT_OK if all(s["status"] == "ok" for s in summaries) else EXIT_UNSTABLE

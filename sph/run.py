@@ -1,0 +1,181 @@
+"""The library entry: :func:`run_shocktube` runs the paper's shock tube with one kernel.
+
+A pure function of picklable inputs (a :class:`~kernelsym.kernel.Kernel` pickles; a
+catalogue id works too), so it can run in a worker process. It returns a
+:class:`ShockTubeResult`: the diagnostics (``to_json()``, the pinned JSON layout) and
+the final particle arrays for plotting.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kernelsym.errors import KernelError
+from sph import norms, scene
+from sph.backends import BACKENDS, Physics, make
+from sph.integrate import integrate
+from sph.truncation import cut_radius, lost_mass
+
+SMALL = 2048  # below this many particles (two blocks of the pair loops) one thread is faster
+
+
+@dataclass
+class ShockTubeResult:
+    """Diagnostics of one run (``to_json``), the exact solution (:class:`sph.riemann.RiemannSolution`)
+    and the real particles' final state, in their initial order (x, rho, v, p, e)."""
+
+    summary: dict
+    solution: object = field(repr=False)
+    x: np.ndarray = field(repr=False)
+    rho: np.ndarray = field(repr=False)
+    v: np.ndarray = field(repr=False)
+    p: np.ndarray = field(repr=False)
+    e: np.ndarray = field(repr=False)
+
+    @property
+    def status(self) -> str:
+        return self.summary["status"]
+
+    def to_json(self) -> dict:
+        """The pinned JSON dict (a deep copy; NaN never occurs, missing values are None)."""
+        import copy
+
+        return copy.deepcopy(self.summary)
+
+
+def _kernel(kernel):
+    from kernelsym import catalogue
+
+    return catalogue.get(kernel) if isinstance(kernel, str) else kernel
+
+
+def _steps(steps, t_end, dt) -> int:
+    if steps is None:
+        if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
+            raise KernelError(f"t_end must be a positive number, got {t_end!r}")
+        return max(1, round(t_end / dt))
+    if not isinstance(steps, (int, np.integer)) or isinstance(steps, bool) or steps < 1:
+        raise KernelError(f"steps must be an integer >= 1, got {steps!r}")
+    return int(steps)
+
+
+def _threads(threads, n):
+    import numba
+
+    if threads is None:
+        return 1 if n < SMALL else numba.config.NUMBA_NUM_THREADS
+    if not isinstance(threads, int) or not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
+        raise KernelError(f"threads must be 1..{numba.config.NUMBA_NUM_THREADS}, got {threads!r}")
+    return threads
+
+
+def _warm_up(backend, nk, physics, params, parallel):
+    """Compile (or load from numba's cache) every function on a tiny scene: 1 step."""
+    tiny_params = scene.scaled({**params, "particles": 20, "h": None, "dt": None})
+    cut = physics.reach / physics.h
+    tiny = scene.init_particles(tiny_params, cut)
+    tiny_physics = Physics(tiny_params["h"], cut * tiny_params["h"], physics.gamma, physics.alpha, physics.beta)
+    integrate(tiny, make(backend, nk, tiny_physics, tiny.x.size, parallel), 1e-6, 1, parallel)
+
+
+def run_shocktube(kernel, *, particles: int = 400, h: float | None = None, dt: float | None = None,
+                  steps: int | None = None, t_end: float = 0.15, visc_alpha: float = 1.0, visc_beta: float = 1.0,
+                  boundary: str = "ghost", placement: str = "cell", backend: str = "numba",
+                  cutoff: float | None = None, window=norms.WINDOW, threads: int | None = None) -> ShockTubeResult:
+    """Run the shock tube (paper Sect. 5) with ``kernel`` and return its diagnostics and final state.
+
+    Parameters
+    ----------
+    kernel : Kernel or str
+        The kernel, or a catalogue id.
+    particles : int
+        N, a positive multiple of 5; the scene is scaled by 400/N (see :mod:`sph.scene`).
+    h, dt : float, optional
+        Smoothing length and time step; default the paper's (0.015, 0.003) times 400/N.
+    steps : int, optional
+        Number of steps; default round(t_end / dt).
+    visc_alpha, visc_beta : float
+        Monaghan's viscosity coefficients a, b (Pi_ij).
+    boundary : {"ghost", "none"}, placement : {"cell", "edge"}
+        End treatment and particle placement (see :mod:`sph.scene`).
+    backend : {"numba", "reference"}
+    cutoff : float, optional
+        Truncation radius (units of h) for infinite-support kernels (default 3).
+    window : (float, float)
+        Where the error norms are taken.
+    threads : int, optional
+        numba threads (default: 1 below 2048 particles, else all).
+    """
+    from kernelsym.codegen import numeric
+
+    kernel = _kernel(kernel)
+    params = scene.scaled({"particles": particles, "h": h, "dt": dt, "boundary": boundary,
+                           "placement": placement})
+    steps = _steps(steps, t_end, params["dt"])
+    for name, value in (("visc_alpha", visc_alpha), ("visc_beta", visc_beta)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+            raise KernelError(f"{name} must be a number >= 0, got {value!r}")
+    lo, hi = (tuple(window) + (None, None))[:2] if isinstance(window, (tuple, list)) else (None, None)
+    if not (isinstance(lo, (int, float)) and isinstance(hi, (int, float)) and math.isfinite(lo)
+            and math.isfinite(hi) and lo < hi and len(window) == 2):
+        raise KernelError(f"window must be two finite numbers (lo, hi) with lo < hi, got {window!r}")
+    if backend not in BACKENDS:
+        raise KernelError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    t0 = time.perf_counter()
+    nk = numeric(kernel, 1)
+    cut = cut_radius(nk, cutoff)
+    physics = Physics(params["h"], cut * params["h"], params["gamma"], float(visc_alpha), float(visc_beta))
+    threads = _threads(threads, params["particles"])
+    return _run(kernel, nk, cut, physics, params, steps, backend, window, threads, t0)
+
+
+def _run(kernel, nk, cut, physics, params, steps, backend, window, threads, t0) -> ShockTubeResult:
+    import numba
+
+    saved = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        parallel = threads > 1
+        _warm_up(backend, nk, physics, params, parallel)
+        compile_s = time.perf_counter() - t0
+        p = scene.init_particles(params, cut)
+        derivatives = make(backend, nk, physics, p.x.size, parallel)
+        real = p.real
+        before = norms.totals(p.m[real], p.v[real], p.e[real])
+        t1, c1 = time.perf_counter(), time.process_time()
+        outcome = integrate(p, derivatives, params["dt"], steps, parallel)
+        run_s, cpu_s = time.perf_counter() - t1, time.process_time() - c1
+    finally:
+        numba.set_num_threads(saved)
+    order = np.argsort(p.ids[real], kind="stable")
+    x, rho, v, e, m = (a[real][order] for a in (p.x, p.rho, p.v, p.e, p.m))
+    pressure = (params["gamma"] - 1.0) * rho * e
+    left, right = scene.initial_states(params)
+    sol = norms.exact_solution(left, right, params["gamma"])
+    t_end = steps * params["dt"]
+    ok = outcome.failure is None
+    fields = {"density": rho, "pressure": pressure, "velocity": v, "energy": e}
+    errors = norms.error_norms(x, fields, sol, t_end, window) if ok else \
+        {f: {"L1": None, "L2": None, "Linf": None} for f in norms.FIELDS}
+    scale = float(np.sum(p.m[real] * np.where(x < 0, math.sqrt(params["gamma"] * left[2] / left[0]),
+                                              math.sqrt(params["gamma"] * right[2] / right[0]))))
+    conservation = norms.conservation(before, norms.totals(m, v, e), outcome.impulse, outcome.heat, scale) \
+        if ok else {"mass": None, "momentum": None, "energy": None}
+    summary = {
+        "kernel": kernel.id, "particles": params["particles"], "h": params["h"], "dt": params["dt"],
+        "steps": steps, "t_end": t_end,
+        "courant": norms.courant(left, right, params["gamma"], params["dt"], params["h"]),
+        "status": "ok" if ok else "unstable", "failure": outcome.failure, "errors": errors,
+        "shock_position": norms.shock_position(x, pressure, sol) if ok else None,
+        "exact": norms.exact_summary(sol, t_end), "conservation": conservation,
+        "timing": {"compile_s": compile_s, "run_s": run_s, "pairs": outcome.pairs,
+                   "ns_per_pair": run_s * 1e9 / outcome.pairs if outcome.pairs else None, "cpu_s": cpu_s},
+        "name": kernel.name, "backend": backend, "boundary": params["boundary"], "placement": params["placement"],
+        "cutoff": cut, "lost_mass_fraction": lost_mass(nk, cut), "visc_alpha": physics.alpha,
+        "visc_beta": physics.beta, "window": list(window), "threads": threads,
+    }
+    return ShockTubeResult(summary, sol, x, rho, v, pressure, e)
