@@ -1,0 +1,151 @@
+"""``sph sweep``: accuracy against cost over kernels x particle counts (x time steps)."""
+
+from __future__ import annotations
+
+import sys
+
+from kernelsym.cli.common import EXIT_OK, EXIT_UNSTABLE, add_json_argument, add_kernel_arguments, emit_json, table
+from kernelsym.errors import KernelError
+
+HELP = "accuracy against cost: the shock tube over kernels x particle counts (x dt), Pareto front, convergence order"
+
+
+def comma_list(text: str, what: str, convert=str) -> list:
+    """``a,b,c`` -> [convert(a), ...]; a KernelError naming ``what`` when an item is bad."""
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if not items:
+        raise KernelError(f"{what} needs at least one value, e.g. --{what} a,b")
+    try:
+        return [convert(t) for t in items]
+    except ValueError:
+        raise KernelError(f"--{what} takes comma-separated {convert.__name__} values, got {text!r}") from None
+
+
+def kernels_from(args, default) -> list:
+    """Catalogue kernels of ``--kernels a,b`` (default ``default``) plus --expr / --file user kernels."""
+    from kernelsym import catalogue
+    from kernelsym.cli.common import user_kernels
+
+    users = user_kernels(args)
+    ids = comma_list(args.kernels, "kernels") if args.kernels else ([] if users else list(default))
+    kernels = [catalogue.get(i) for i in ids] + users
+    if len({k.id for k in kernels}) != len(kernels):
+        raise KernelError("a kernel is named twice: give each kernel once (user kernels a --name of their own)")
+    return kernels
+
+
+def add_arguments(parser) -> None:
+    from sph.sweep import KERNELS, PARTICLES
+
+    parser.add_argument("--kernels", metavar="A,B,C", help=f"catalogue ids (default {','.join(KERNELS)})")
+    add_kernel_arguments(parser, many=False)
+    parser.add_argument("--particles", metavar="N,N,...", default=",".join(map(str, PARTICLES)),
+                        help="particle counts, multiples of 5 (default %(default)s)")
+    parser.add_argument("--dt", metavar="DT,...", help="fixed time steps to sweep (default: the scene's 0.003 x 400/N)")
+    parser.add_argument("--out", metavar="DIR", help="write sweep.json, sweep.csv, accuracy-cost.png, convergence.png")
+    add_json_argument(parser)
+    parser.add_argument("--workers", metavar="K", type=int, help="worker processes (default: all CPUs; 1 = in-process)")
+    parser.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler (tcp://host:port)")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+
+
+def progress(total: int, quiet: bool):
+    """The on_result callback: one stderr line per finished run."""
+    done = [0]
+
+    def show(r):
+        done[0] += 1
+        if quiet:
+            return
+        what = f"L1 {r['L1_density']:.4g}, {r['wall_s']:.3g} s" if r["status"] == "ok" else \
+            (r["message"] or (r["failure"] and f"step {r['failure']['step']}: {r['failure']['reason']}"))
+        dt = f" dt={r['dt']:g}" if r["dt"] is not None else ""
+        print(f"[{done[0]}/{total}] {r['kernel']} N={r['particles']}{dt}: {r['status']} ({what})", file=sys.stderr)
+
+    return show
+
+
+def _human(data: dict) -> str:
+    rows = [[r["kernel"], str(r["particles"]), "" if r["dt"] is None else f"{r['dt']:.3g}", r["status"],
+             "" if r["L1_density"] is None else f"{r['L1_density']:.4g}",
+             "" if r["wall_s"] is None else f"{r['wall_s']:.3g}"] for r in data["runs"]]
+    lines = [table(rows, ["kernel", "N", "dt", "status", "L1 density", "wall s"]), "",
+             "convergence order p (L1 ~ N^-p, least squares): "
+             + ", ".join(f"{k} {v:.3f}" for k, v in data["convergence_order"].items()),
+             "Pareto front (by time): " + ", ".join(f"{p['kernel']} N={p['particles']}" for p in data["pareto"]),
+             f"({data['timing']})"]
+    return "\n".join(lines)
+
+
+def write_outputs(data: dict, out: str) -> None:
+    """sweep.json, sweep.csv and the two charts into ``out``."""
+    from pathlib import Path
+
+    from kernelsym.cli.common import dumps, write_atomic
+    from sph import charts
+    from sph.sweep import to_csv
+
+    out = Path(out)
+    write_atomic(out / "sweep.json", dumps(data))
+    write_atomic(out / "sweep.csv", to_csv(data["runs"]))
+    charts.accuracy_cost(data, out / "accuracy-cost.png")
+    charts.convergence(data, out / "convergence.png")
+
+
+def run(args) -> int:
+    from sph.scene import scaled
+    from sph.sweep import KERNELS, plan, sweep
+
+    kernels = kernels_from(args, KERNELS)
+    if args.workers is not None and args.workers < 1:
+        raise KernelError(f"--workers must be at least 1, got {args.workers}")
+    particles = comma_list(args.particles, "particles", int)
+    for n in particles:
+        scaled({"particles": n})
+    dts = comma_list(args.dt, "dt", float) if args.dt else [None]
+    for dt in dts:
+        scaled({"dt": dt})
+    tasks = plan(kernels, particles, dts)
+    data = sweep(tasks, workers=args.workers, scheduler=args.scheduler, on_result=progress(len(tasks), args.quiet))
+    if args.out:
+        write_outputs(data, args.out)
+    emit_json(data, args.json)
+    if args.json != "-":
+        print(_human(data))
+    return EXIT_OK if all(r["status"] == "ok" for r in data["runs"]) else EXIT_UNSTABLE
+
+
+def target_choice(args) -> dict | None:
+    """``sph shocktube --target-error E [--sweep FILE]``: choose kernel, N and dt, set them on ``args``.
+
+    None without --target-error. The sweep is loaded from FILE (``sph sweep --json FILE``) or
+    measured now with the default sweep (progress on stderr).
+    """
+    from pathlib import Path
+
+    from sph import target
+
+    if args.target_error is None:
+        if args.sweep:
+            raise KernelError("--sweep FILE goes with --target-error E")
+        return None
+    given = [name for name, value in (("--kernel", args.kernel), ("--expr", args.expr), ("--file", args.file),
+                                      ("--paper", args.paper), ("--h", args.h), ("--dt", args.dt),
+                                      ("--steps", args.steps)) if value]
+    if given:
+        raise KernelError(f"--target-error chooses the kernel, N and dt itself: leave out {', '.join(given)}")
+    error = target.check_target(args.target_error)
+    if args.sweep:
+        try:
+            text = Path(args.sweep).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            reason = getattr(exc, "strerror", None) or exc
+            raise KernelError(f"cannot read the sweep {args.sweep!r}: {reason}") from None
+        runs = target.loads(text, args.sweep)
+    else:
+        from sph.sweep import KERNELS, PARTICLES
+
+        runs = target.measure(on_result=progress(len(KERNELS) * len(PARTICLES), quiet=False))
+    choice = target.choose(runs, error)
+    args.kernel, args.particles, args.dt = choice["kernel"], choice["particles"], choice["dt"]
+    return choice
