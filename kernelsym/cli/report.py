@@ -1,0 +1,97 @@
+"""``kernelsym report``: reproduce the paper (Table 1, criteria 1-3, Figs. 2-7, the shock tube) and check its claims.
+
+With no arguments: the ten Table 1 kernels and the shock tube with the paper's four (Q-spline,
+Quadric 1, Quadric 2, Quartic), into ``report/`` (``report.tex``, ``report.pdf`` where LaTeX is
+installed, ``report.json``, ``figures/``). User kernels (``--expr``, ``--file``) join the Table 1
+kernels in every table and figure, and the shock tube.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from kernelsym.cli.common import EXIT_OK, add_json_argument, add_kernel_arguments, emit_json, fail, selected_kernels
+from kernelsym.errors import KernelError
+
+HELP = "the LaTeX/PDF report: the paper's tables, figures and shock tube regenerated, its claims checked"
+PAPER_SHOCKTUBE = ("q-spline", "quadric-1", "quadric-2", "quartic")
+
+
+def add_arguments(parser) -> None:
+    add_kernel_arguments(parser, many=True)
+    parser.add_argument("--out", metavar="DIR", default="report", help="output directory (default: report)")
+    parser.add_argument("--shocktube", metavar="KERNEL,...",
+                        help="kernels for the shock tube, comma-separated, or 'none' (default: the paper's four "
+                             "among the selected kernels, and every user kernel)")
+    parser.add_argument("--particles", metavar="N", type=int, default=400,
+                        help="shock-tube particles, a multiple of 5 (default: the paper's 400)")
+    parser.add_argument("--pdf", action=argparse.BooleanOptionalAction, default=True,
+                        help="compile report.pdf where LaTeX is installed (default: yes)")
+    parser.add_argument("--figures", action=argparse.BooleanOptionalAction, default=True,
+                        help="draw the figures (default: yes)")
+    parser.add_argument("--quiet", action="store_true", help="no progress on stderr (warnings still shown)")
+    add_json_argument(parser)
+
+
+def report_kernels(args) -> list:
+    """The kernels of the tables: those named (or --all), else Table 1; user kernels always join."""
+    from kernelsym.catalogue import TABLE1
+
+    kernels = selected_kernels(args, default=tuple(k.id for k in TABLE1))
+    if not args.kernels and not args.all:
+        ids = {k.id for k in kernels}
+        clash = [k.id for k in TABLE1 if k.id in ids and k not in kernels]
+        if clash:
+            raise KernelError(f"user kernel id {clash[0]!r} is a Table 1 kernel's: give it a --name of its own")
+        kernels = [k for k in TABLE1 if k.id not in ids] + kernels
+    return kernels
+
+
+def shock_kernels(text: str | None, kernels: list) -> list:
+    """The shock-tube kernels: ``--shocktube`` ids (selected kernels first, then the catalogue), or the default."""
+    from kernelsym import catalogue
+    from kernelsym.report.data import source_of
+
+    if text is None:
+        paper = [k for i in PAPER_SHOCKTUBE for k in kernels if k.id == i and source_of(k) == "paper"]
+        return paper + [k for k in kernels if source_of(k) == "user"]
+    ids = [t.strip() for t in text.split(",") if t.strip()]
+    if ids in ([], ["none"]):
+        return []
+    by_id = {k.id: k for k in kernels}
+    out = []
+    for i in dict.fromkeys(ids):
+        out.append(by_id[i] if i in by_id else catalogue.get(i))
+    return out
+
+
+def run(args) -> int:
+    from kernelsym.report import make_report
+
+    if args.particles < 5 or args.particles % 5:
+        raise KernelError(f"--particles must be a positive multiple of 5 (4/5 go left), got {args.particles}")
+    kernels = report_kernels(args)
+    shock = shock_kernels(args.shocktube, kernels)
+
+    def progress(line: str) -> None:
+        print(f"report: {line}", file=sys.stderr, flush=True)
+
+    def warn(line: str) -> None:
+        print(line, file=sys.stderr, flush=True)
+
+    try:
+        files = make_report(kernels, shock, args.out, pdf=args.pdf, figures=args.figures, particles=args.particles,
+                            progress=None if args.quiet else progress, warn=warn)
+    except OSError as exc:
+        return fail(f"cannot write the report to {args.out!r}: {exc.strerror or exc}")
+    emit_json(files.data, args.json)
+    if not args.quiet:
+        pages = files.data.get("output", {}).get("pages")
+        made = [str(files.tex)] + ([f"{files.pdf} ({pages} pages)"] if files.pdf else []) + [str(files.json)]
+        verdicts = [c["verdict"] for c in files.data["claims"]]
+        summary = ", ".join(f"{verdicts.count(v)} {v}" for v in dict.fromkeys(
+            ("reproduced", "partly", "not reproduced", "not checkable")))
+        print(f"report: wrote {', '.join(made)}; claims: {summary}; {files.data['timing']['total']:.1f} s",
+              file=sys.stderr if args.json == "-" else sys.stdout)
+    return EXIT_OK

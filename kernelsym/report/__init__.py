@@ -1,0 +1,257 @@
+"""``kernelsym report``: the paper reproduced and its claims checked, as data, LaTeX and PDF.
+
+The top of the pipeline. :func:`make_report` runs the stages, each timed:
+
+1. ``analysis``: exact analysis and Fourier sign of every kernel (:func:`data.analysis_section`);
+2. ``criteria``: M, N, l1, l2 on the paper's grid (:func:`data.criteria_section`);
+3. ``shocktube``: the 400-particle shock tube of Sect. 5 (``sph``, imported here lazily);
+4. ``figures``: Figs. 2-6 (:mod:`kernelsym.figures`) and Fig. 7 (``sph.plotting``) written to ``figures/``;
+5. ``render``: the data through the LaTeX template (:mod:`kernelsym.report.render`) to ``report.tex``;
+6. ``pdf``: latexmk or pdflatex where installed (:mod:`kernelsym.report.pdf`).
+
+A failure in one kernel's stage is recorded in the data (``failures``) and reported through ``warn``;
+the rest of the report is still produced. Every output file is written atomically (temporary name,
+then ``os.replace``), so an interrupt never leaves a half-written report.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from kernelsym.report import data as D
+
+__all__ = ["ReportFiles", "make_report"]
+
+
+@dataclass
+class ReportFiles:
+    """What :func:`make_report` wrote: the directory, ``report.tex``, ``report.json`` and the PDF (or None)."""
+
+    out_dir: Path
+    tex: Path
+    json: Path
+    pdf: Path | None
+    pdf_message: str | None
+    data: dict
+
+
+def _message(exc: BaseException) -> str:
+    from kernelsym.errors import KernelError
+
+    text = str(exc) if isinstance(exc, KernelError) else f"{type(exc).__name__}: {exc}"
+    return " ".join(text.split()) or type(exc).__name__
+
+
+class _Stages:
+    """Timing, progress and failure bookkeeping for :func:`make_report`."""
+
+    def __init__(self, progress, warn):
+        self.progress, self.warn = progress, warn
+        self.timing: dict = {"per_kernel": {}}
+        self.failures: list[dict] = []
+
+    def say(self, text: str) -> None:
+        if self.progress is not None:
+            self.progress(text)
+
+    def each(self, stage: str, entries: list[dict], kernels, fn) -> None:
+        """Run ``fn(kernel) -> dict`` for every kernel, merge the result into its entry, time it."""
+        start = time.perf_counter()
+        for i, (entry, kernel) in enumerate(zip(entries, kernels, strict=True), start=1):
+            t0 = time.perf_counter()
+            try:
+                entry.update(fn(kernel))
+            except Exception as exc:  # one kernel's failure is a result of the report, not its end
+                self.fail(entry, stage, exc)
+            dt = time.perf_counter() - t0
+            self.timing["per_kernel"].setdefault(kernel.id, {})[stage] = dt
+            self.say(f"{stage} {i}/{len(kernels)}: {kernel.id} ({dt:.1f} s)")
+        self.timing[stage] = time.perf_counter() - start
+
+    def fail(self, entry: dict | None, stage: str, exc: BaseException, kernel_id: str | None = None) -> None:
+        kid = entry["id"] if entry is not None else kernel_id
+        message = _message(exc)
+        if entry is not None:
+            entry["status"] = "failed"
+            entry["failures"].append({"stage": stage, "message": message})
+        self.failures.append({"kernel": kid, "stage": stage, "message": message})
+        self.warn(f"warning: {stage} of {kid} failed: {message}")
+
+
+def _start_shocktubes(kernels, particles: int):
+    """Submit the runs to one spawned worker process, so they overlap the analysis; None to run them here.
+
+    Only with two or more runs and two or more CPUs (a worker costs its start-up, ~2 s). The runs stay
+    single-threaded, so the numbers do not depend on where they ran.
+    """
+    if len(kernels) < 2 or (os.cpu_count() or 1) < 2:
+        return None
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
+    return pool, [pool.submit(D.shock_task, (k, particles)) for k in kernels]
+
+
+def _shocktubes(st: _Stages, kernels, particles: int, started) -> tuple[list[dict], list]:
+    """Every shock-tube run (single-threaded, deterministic); an exception becomes a ``failed`` run."""
+    runs, results = [], []
+    start = time.perf_counter()
+    for i, kernel in enumerate(kernels, start=1):
+        t0 = time.perf_counter()
+        try:
+            result = started[1][i - 1].result() if started else D.shock_task((kernel, particles))
+        except Exception as exc:  # the worker died or the task did not pickle
+            result = exc
+        if isinstance(result, Exception):
+            st.fail(None, "shocktube", result, kernel.id)
+            runs.append(D.failed_run(kernel, _message(result)))
+            results.append(None)
+        else:
+            runs.append(D.run_entry(kernel, result))
+            results.append(result)
+        timing = {} if results[-1] is None else results[-1].summary.get("timing") or {}
+        dt = (timing.get("compile_s", 0.0) + timing.get("run_s", 0.0)) if started else time.perf_counter() - t0
+        st.timing["per_kernel"].setdefault(kernel.id, {})["shocktube"] = dt
+        status = runs[-1]["status"]
+        if status == "unstable":
+            f = runs[-1]["failure"]
+            status = f"unstable at step {f['step']}: {f['reason']}"
+        st.say(f"shocktube {i}/{len(kernels)}: {kernel.id} {status} ({dt:.1f} s)")
+    st.timing["shocktube"] = time.perf_counter() - start
+    if started:
+        st.timing["shocktube_worker"] = "the runs overlapped analysis and criteria in a worker process; " \
+            "'shocktube' is the wait after them, per_kernel the runs' own compile + run times"
+    return runs, results
+
+
+def _move_figures(produced: dict, fig_dir: Path) -> dict:
+    """Move the files a figure function wrote (name -> path or [paths]) into ``fig_dir`` with ``os.replace``.
+
+    Returns name -> path relative to the report directory, the PDF where there is one (vector, for LaTeX).
+    """
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    out = {}
+    for name, paths in produced.items():
+        paths = [Path(p) for p in (paths if isinstance(paths, (list, tuple)) else [paths])]
+        for p in paths:
+            os.replace(p, fig_dir / p.name)
+        best = next((p for p in paths if p.suffix == ".pdf"), paths[0] if paths else None)
+        if best is not None:
+            out[name] = f"{fig_dir.name}/{best.name}"
+    return out
+
+
+def _figures(st: _Stages, kernels, results, particles: int, out_dir: Path) -> tuple[dict, dict]:
+    """Figs. 2-6 and M/N maps (kernelsym.figures), Fig. 7 (sph.plotting); name -> path relative to out_dir."""
+    start = time.perf_counter()
+    figures, notes = {}, {}
+    tmp = Path(tempfile.mkdtemp(prefix=".figures-", dir=out_dir))
+    try:
+        # Figs. 2-6 (kernelsym.figures); M/N maps only for the kernels not in the paper (drawing all ten
+        # maps costs more than the rest of the report: 'kernelsym figures' draws them)
+        from kernelsym import figures as paper_figures
+
+        try:
+            drawn = paper_figures.paper_figures(kernels, tmp, maps=False)
+            for k in kernels:
+                if D.source_of(k) != "paper":
+                    drawn[f"map-{k.id}"] = paper_figures.map_figure(k, tmp)
+            figures.update(_move_figures(drawn, out_dir / "figures"))
+            notes.update(getattr(paper_figures, "CONVENTIONS", {}))
+        except Exception as exc:
+            st.fail(None, "figures", exc, "Figs. 2-6")
+        # Fig. 7: sph.plotting (imported here: the report is the only kernelsym module that uses sph)
+        done = [r for r in results if r is not None]
+        if done:
+            try:
+                from sph import plotting
+
+                _, sol, t_end = D.exact_solution(particles)
+                for suffix in (".pdf", ".png"):
+                    plotting.save(plotting.figure7(done, sol, t_end), tmp / f"fig7{suffix}")
+                figures.update(_move_figures({"fig7": [tmp / "fig7.pdf", tmp / "fig7.png"]}, out_dir / "figures"))
+            except Exception as exc:
+                st.fail(None, "figures", exc, "Fig. 7")
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    st.timing["figures"] = time.perf_counter() - start
+    st.say(f"figures: {len(figures)} written ({st.timing['figures']:.1f} s)")
+    return figures, notes
+
+
+def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: bool = True, particles: int = 400,
+                progress=None, warn=None) -> ReportFiles:
+    """Build, render and (where LaTeX is installed) compile the report into ``out_dir``.
+
+    Parameters
+    ----------
+    kernels : sequence of Kernel
+        The kernels of the tables and figures (Table 1's ten reproduce the paper).
+    shock_kernels : sequence of Kernel
+        The kernels run through the shock tube (the paper's: Q-spline, Quadric 1, Quadric 2, Quartic).
+    out_dir : path
+        Where ``report.tex``, ``report.json``, ``report.pdf`` and ``figures/`` go.
+    pdf, figures : bool
+        Compile the PDF; draw the figures.
+    particles : int
+        Shock-tube particle count (the paper's 400).
+    progress, warn : callable, optional
+        ``progress(line)`` for stage-by-stage progress (None: silent); ``warn(line)`` for failures
+        (default: stderr).
+    """
+    from kernelsym.outfiles import dumps, write_atomic
+    from kernelsym.criteria import grid
+    from kernelsym.report import pdf as P
+    from kernelsym.report import render as R
+
+    warn = warn or (lambda line: print(line, file=sys.stderr))
+    st, t_all = _Stages(progress, warn), time.perf_counter()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    kernels = list(kernels) + [k for k in shock_kernels if k not in kernels]
+    entries = [D.kernel_entry(k) for k in kernels]
+    started = _start_shocktubes(shock_kernels, particles)
+    try:
+        st.each("analysis", entries, kernels, D.analysis_section)
+        g = grid()
+        st.each("criteria", entries, kernels, lambda k: {"criteria": D.criteria_section(k, g)})
+        runs, results = _shocktubes(st, shock_kernels, particles, started) if shock_kernels else ([], [])
+    finally:
+        if started:
+            started[0].shutdown(wait=True, cancel_futures=True)
+    shocktube = D.shocktube_section(runs, particles) if shock_kernels else None
+    fig_paths, notes = (_figures(st, [k for k, e in zip(kernels, entries, strict=True) if e["criteria"]],
+                                 results, particles, out_dir)
+                        if figures else ({}, {}))
+    grid_data = D.grid_section(g)
+    data = D.assemble(entries, grid_data, shocktube, {"requested": figures, "files": fig_paths}, st.failures,
+                      D.conventions(entries, grid_data, shocktube, notes))
+    t0 = time.perf_counter()
+    tex_path = out_dir / "report.tex"
+    write_atomic(tex_path, R.render(data))
+    st.timing["render"] = time.perf_counter() - t0
+    st.say(f"render: {tex_path} ({st.timing['render']:.1f} s)")
+    pdf_path, pdf_message = None, None
+    if pdf:
+        t0 = time.perf_counter()
+        outcome = P.compile_pdf(tex_path, out_dir)
+        st.timing["pdf"] = time.perf_counter() - t0
+        pdf_path, pdf_message = outcome.pdf, outcome.message
+        data["output"] = {"pdf": None if outcome.pdf is None else outcome.pdf.name, "pages": outcome.pages,
+                          "engine": outcome.engine, "errors": outcome.errors}
+        if outcome.pdf is not None:
+            st.say(f"pdf: {outcome.pdf} ({outcome.pages} pages, {st.timing['pdf']:.1f} s)")
+        else:
+            warn(outcome.message)
+    st.timing["total"] = time.perf_counter() - t_all
+    data["timing"] = st.timing
+    json_path = out_dir / "report.json"
+    write_atomic(json_path, dumps(data))
+    return ReportFiles(out_dir, tex_path, json_path, pdf_path, pdf_message, data)

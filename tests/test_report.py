@@ -1,0 +1,274 @@
+"""``kernelsym report``: golden .tex, determinism, claims from data, user kernels, failures, PDF, helpers."""
+
+import copy
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+from kernelsym import catalogue
+from kernelsym.cli import main
+from kernelsym.report import claims, make_report, pdf, render
+from kernelsym.report import data as D
+
+GOLDEN = Path(__file__).parent / "golden" / "report_small.tex"
+SMALL = ["report", "b-spline", "quadric-1", "--shocktube", "b-spline", "--particles", "400", "--no-pdf",
+         "--no-figures", "--quiet"]
+FIXED_VERSIONS = {"python": "3.x", "kernelsym": "0.1.0", "sympy": "x", "numpy": "x", "numba": "x", "mpmath": "x",
+                  "matplotlib": "x"}
+WENDLAND = "Piecewise(((1-q/2)**3*(3*q/2+1), q < 2), (0, True))"
+
+
+def verdicts(items) -> dict:
+    return {c["id"]: c["verdict"] for c in items}
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """The small report twice (b-spline + quadric-1, shock tube for b-spline at N = 400), versions pinned."""
+    mp = pytest.MonkeyPatch()
+    mp.setattr(D, "versions", lambda: dict(FIXED_VERSIONS))
+    outs = []
+    try:
+        for i in range(2):
+            out = tmp_path_factory.mktemp(f"small{i}")
+            assert main([*SMALL, "--out", str(out)]) == 0
+            outs.append(out)
+    finally:
+        mp.undo()
+    return outs
+
+
+@pytest.fixture(scope="module")
+def ten(tmp_path_factory):
+    """The ten Table 1 kernels: analysis and criteria (no shock tube, figures or PDF)."""
+    out = tmp_path_factory.mktemp("ten")
+    return make_report(catalogue.TABLE1, [], out, pdf=False, figures=False, warn=lambda line: None).data
+
+
+def test_golden_tex(small, request):
+    text = (small[0] / "report.tex").read_text(encoding="utf-8")
+    if request.config.getoption("--update-golden") or os.environ.get("KERNELSYM_UPDATE_GOLDEN") == "1":
+        GOLDEN.write_text(text, encoding="utf-8")
+    assert text == GOLDEN.read_text(encoding="utf-8"), "run 'pytest --update-golden' after a deliberate change"
+
+
+def test_two_runs_give_the_same_bytes(small):
+    assert (small[0] / "report.tex").read_bytes() == (small[1] / "report.tex").read_bytes()
+    first, second = (json.loads((d / "report.json").read_text()) for d in small)
+    first.pop("timing"), second.pop("timing")
+    assert first == second
+
+
+def test_small_report_content(small):
+    data = json.loads((small[0] / "report.json").read_text())
+    tex = (small[0] / "report.tex").read_text()
+    assert [k["id"] for k in data["kernels"]] == ["b-spline", "quadric-1"]
+    assert [r["kernel"] for r in data["shocktube"]["runs"]] == ["b-spline"]
+    run = data["shocktube"]["runs"][0]
+    assert run["status"] == "ok" and 0.2 < run["shock_position"] < 0.25
+    assert set(run["errors"]) == {"density", "pressure", "velocity", "energy"}
+    assert set(data["timing"]) >= {"analysis", "criteria", "shocktube", "render", "total"}
+    assert "timing" not in tex and "compile_s" not in tex
+    quadric = data["kernels"][1]["analysis"]
+    assert quadric["dwdq_at_0"]["exact"] == "-3/4" and quadric["criterion2"] is False
+    assert r"$- \frac{3}{4}$" in tex  # exact dW/dq(0) of Quadric 1, typeset by SymPy
+    assert r"\begin{cases}" in tex and r"\frac{\left(2 - q\right)^{3}}{6}" in tex
+    # with only two paper kernels most claims cannot be decided, and say so
+    v = verdicts(data["claims"])
+    assert v["criterion2"] == claims.UNCHECKABLE and v["shock-position"] == claims.REPRODUCED
+
+
+def test_claims_on_the_ten_kernels(ten):
+    v = verdicts(ten["claims"])
+    assert set(v.values()) <= set(claims.VERDICTS)
+    assert v["table1-dwdq"] == v["criterion2"] == claims.REPRODUCED
+    assert v["best-kernels"] == claims.REPRODUCED  # Q-spline and Gaussian lead both rankings
+    assert v["N-half"] == claims.REPRODUCED
+    assert v["quadric2-shock"] == claims.UNCHECKABLE  # no shock tube in this report
+    assert claims.evaluate(ten) == ten["claims"]  # a pure function of the data
+
+
+def test_claim_verdicts_follow_the_data(ten):
+    changed = copy.deepcopy(ten)
+    entry = next(e for e in changed["kernels"] if e["id"] == "quadric-2")
+    entry["criteria"]["l1"] = 1e-9  # Quadric 2 now the best by l1
+    v = verdicts(claims.evaluate(changed))
+    assert v["best-kernels"] != claims.REPRODUCED
+    assert v["quadric2-l1"] == claims.NOT
+    entry["criteria"]["l1"] = 10.0  # and now the worst
+    assert verdicts(claims.evaluate(changed))["quadric2-l1"] == claims.REPRODUCED
+    for e in changed["kernels"]:
+        if e["id"] == "quadric-1":
+            e["analysis"]["criterion2"] = True
+    result = next(c for c in claims.evaluate(changed) if c["id"] == "criterion2")
+    assert result["verdict"] == claims.PARTLY and "1/X, 2" in result["result"]
+
+
+def _run(kid, status="ok", density=0.01, shock=0.222):
+    errors = {f: {"L1": density, "L2": density, "Linf": density} for f in ("density", "pressure", "velocity",
+                                                                           "energy")}
+    near = {"ahead": {"count": 5, "density": 0.04, "pressure": 0.04},
+            "plateau": {"count": 5, "density": -0.01, "pressure": -0.01}}
+    failure = None if status == "ok" else {"step": 12, "time": 0.036, "particle": 3, "reason": "density <= 0"}
+    return {"kernel": kid, "name": kid, "status": status, "failure": failure, "errors": errors,
+            "shock_position": shock if status == "ok" else None, "relative_L1": {"density": 0.02, "pressure": 0.02},
+            "near_shock": near, "summary": {"window": [-0.4, 0.4]}}
+
+
+def _with_runs(ten, runs):
+    data = copy.deepcopy(ten)
+    data["shocktube"] = {"params": {}, "exact": {"t_end": 0.15, "shock": 0.2227, "rarefaction_head": -0.1775,
+                                                 "rarefaction_tail": -0.0563}, "runs": runs}
+    return verdicts(claims.evaluate(data))
+
+
+def test_shock_tube_claims_from_data(ten):
+    runs = [_run("q-spline"), _run("quadric-1"), _run("quadric-2", "unstable"), _run("quartic")]
+    v = _with_runs(ten, runs)
+    assert v["quadric2-shock"] == claims.REPRODUCED and v["agree-well"] == claims.REPRODUCED
+    assert v["shock-position"] == v["rarefaction"] == claims.REPRODUCED
+    runs[2] = _run("quadric-2", density=0.011)  # stable and close to exact: the paper's claim fails
+    runs[1] = _run("quadric-1", shock=0.30)
+    v = _with_runs(ten, runs)
+    assert v["quadric2-shock"] == claims.NOT and v["shock-position"] == claims.PARTLY
+
+
+def test_criterion1_critical_compares_spearman_correlations(ten):
+    crit = {e["id"]: e["criteria"] for e in ten["kernels"]}
+    ids = ("q-spline", "b-spline", "cosine", "quartic", "quadric-1")  # B-spline and Cosine swap places by l2
+    by_l1, by_l2 = (sorted(ids, key=lambda k, key_=key: crit[k][key_]) for key in ("l1", "l2"))
+    assert by_l1 != by_l2
+    v = _with_runs(ten, [_run(k, density=0.01 * (1 + by_l1.index(k))) for k in ids])
+    assert v["criterion1-critical"] == claims.REPRODUCED
+    v = _with_runs(ten, [_run(k, density=0.01 * (1 + by_l2.index(k))) for k in ids])
+    assert v["criterion1-critical"] == claims.NOT
+
+
+def test_rank_correlation():
+    assert claims.rankdata([3.0, 1.0, 1.0, 7.0]).tolist() == [3.0, 1.5, 1.5, 4.0]
+    assert claims.spearman([1, 2, 3, 4], [10, 20, 30, 40]) == pytest.approx(1.0)
+    assert claims.spearman([1, 2, 3, 4], [4, 3, 2, 1]) == pytest.approx(-1.0)
+    # ranks (1, 2, 3, 4) against (2.5, 1, 2.5, 4); centred: (-1.5, -0.5, 0.5, 1.5), (0, -1.5, 0, 1.5)
+    assert claims.spearman([1, 2, 3, 4], [5, 1, 5, 9]) == pytest.approx(3.0 / (5 * 4.5) ** 0.5)
+    assert claims.spearman([1, 1, 1], [1, 2, 3]) is None
+
+
+def test_user_kernel_joins_every_table(tmp_path, capsys):
+    code = main(["report", "b-spline", "--expr", WENDLAND, "--support", "2", "--name", "Wendland test",
+                 "--normalise", "--shocktube", "none", "--no-pdf", "--no-figures", "--quiet", "--out", str(tmp_path),
+                 "--json", str(tmp_path / "out.json")])
+    assert code == 0
+    data = json.loads((tmp_path / "out.json").read_text())
+    user = data["kernels"][-1]
+    assert user["source"] == "user" and user["status"] == "ok"
+    assert user["analysis"]["sigma"]["1"]["exact"] == "1"  # normalised by its exact sigma_1 = 5/8
+    assert [r["kernel"] for r in data["rankings"]["l1"]].count("wendland-test") == 1
+    tex = (tmp_path / "report.tex").read_text()
+    assert tex.count(r"Wendland test \textit{(user)}") == 5  # Table 1, sigma_d, moments, properties, criteria
+
+
+def test_default_selection_and_shock_tube_set():
+    from kernelsym.cli.common import Parser
+    from kernelsym.cli.report import add_arguments, report_kernels, shock_kernels
+
+    parser = Parser()
+    add_arguments(parser)
+    args = parser.parse_args(["--expr", WENDLAND, "--support", "2", "--name", "Mine"])
+    kernels = report_kernels(args)
+    assert [k.id for k in kernels] == [k.id for k in catalogue.TABLE1] + ["mine"]
+    assert [k.id for k in shock_kernels(None, kernels)] == ["q-spline", "quadric-1", "quadric-2", "quartic", "mine"]
+    assert [k.id for k in shock_kernels("quartic, b-spline", kernels)] == ["quartic", "b-spline"]
+    assert shock_kernels("none", kernels) == []
+    args = parser.parse_args(["b-spline", "quadric-1"])
+    assert [k.id for k in shock_kernels(None, report_kernels(args))] == ["quadric-1"]
+
+
+def test_failing_sections_do_not_stop_the_report(tmp_path, monkeypatch):
+    bad = catalogue.get("thrice").scaled(1, id="broken", name="Broken")
+    real = D.analysis_section
+
+    def analysis(kernel):
+        if kernel.id == "broken":
+            raise RuntimeError("boom in analysis")
+        return real(kernel)
+
+    monkeypatch.setattr(D, "analysis_section", analysis)
+    monkeypatch.setattr(D, "shock_task", lambda task: ValueError("no run today"))
+    warnings = []
+    files = make_report([catalogue.get("b-spline"), bad], [bad], tmp_path, pdf=False, figures=False,
+                        warn=warnings.append)
+    entry = files.data["kernels"][1]
+    assert entry["status"] == "failed" and entry["failures"][0] == {"stage": "analysis",
+                                                                     "message": "RuntimeError: boom in analysis"}
+    assert entry["criteria"] is not None  # the next stage still ran for it
+    assert files.data["shocktube"]["runs"][0]["status"] == "failed"
+    assert any("analysis of broken failed" in w for w in warnings)
+    assert any("shocktube of broken failed" in w for w in warnings)
+    tex = files.tex.read_text()
+    assert "boom in analysis" in tex and "no run today" in tex and r"\section{Failures}" in tex
+
+
+def test_unnormalisable_user_kernel_is_a_failed_entry(tmp_path, capsys):
+    code = main(["report", "b-spline", "--expr", "1/(1+q)", "--support", "inf", "--name", "Slow", "--no-pdf",
+                 "--no-figures", "--shocktube", "none", "--out", str(tmp_path)])
+    assert code == 0
+    err = capsys.readouterr().err
+    assert "warning: analysis of slow failed" in err and "report: analysis 2/2: slow" in err
+    data = json.loads((tmp_path / "report.json").read_text())
+    assert data["kernels"][1]["status"] == "failed" and data["kernels"][0]["status"] == "ok"
+
+
+def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
+    assert main(["report", "--particles", "7", "--out", str(tmp_path)]) == 2
+    assert main(["report", "b-spline", "--shocktube", "nope", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 2 and all(line.startswith("error: ") for line in err)
+    assert not (tmp_path / "report.tex").exists()
+
+
+def test_pdf_compiles_with_figures_and_counts_pages(tmp_path, monkeypatch):
+    files = make_report([catalogue.get("b-spline")], [catalogue.get("b-spline")], tmp_path, warn=lambda x: None)
+    assert files.pdf == tmp_path / "report.pdf" and files.data["output"]["errors"] == []
+    names = set(files.data["figures"]["files"])
+    assert {"fig2", "fig3", "fig4", "fig5", "fig6", "fig7"} <= names
+    assert all((tmp_path / p).exists() for p in files.data["figures"]["files"].values())
+    assert r"\includegraphics" in files.tex.read_text()
+    pages = files.data["output"]["pages"]
+    assert 7 <= pages <= 12
+    monkeypatch.setattr(pdf.shutil, "which", lambda name: None)  # the fallback: /Type /Pages /Count
+    assert pdf.page_count(files.pdf) == pages
+    assert not list(tmp_path.glob(".latex-*")) and not list(tmp_path.glob(".figures-*"))
+
+
+def test_latex_errors_are_parsed_and_no_pdf_is_left(tmp_path):
+    tex = tmp_path / "report.tex"
+    tex.write_text("\\documentclass{article}\\begin{document}\n\\undefinedmacro\n\\end{document}\n")
+    outcome = pdf.compile_pdf(tex, tmp_path)
+    assert outcome.pdf is None and not (tmp_path / "report.pdf").exists()
+    assert outcome.errors and outcome.errors[0].startswith("Undefined control sequence")
+    assert "l.2" in outcome.errors[0] and outcome.message.startswith("error: LaTeX failed")
+
+
+def test_without_latex_one_line_says_how(tmp_path, monkeypatch):
+    monkeypatch.setattr(pdf.shutil, "which", lambda name: None)
+    outcome = pdf.compile_pdf(tmp_path / "report.tex", tmp_path)
+    assert outcome.pdf is None and "apt-get install texlive-latex-recommended latexmk" in outcome.message
+    assert "\n" not in outcome.message
+
+
+def test_escape_and_numbers():
+    assert render.escape("a_b & 50% $x$ #1 {y} ~^\\ --shocktube 'q'") == (
+        r"a\_b \& 50\% \$x\$ \#1 \{y\} \textasciitilde{}\textasciicircum{}\textbackslash{} -{}-shocktube `q'")
+    assert render.num(0.011351) == "0.01135"
+    assert render.num(0.000123456) == r"1.235 \times 10^{-4}"
+    assert render.num(12000.0) == r"1.200 \times 10^{4}"
+    assert render.num(None) == r"\text{--}" and render.num(0.0) == "0" and render.num(float("inf")) == r"\infty"
+
+
+def test_template_markers_match_the_blocks(ten):
+    text = render.template()
+    assert set(render._MARKER.findall(text)) == set(render.blocks(ten))
+    with pytest.raises(ValueError, match="without blocks"):
+        render.fill("%%NOPE%%\n", {})
