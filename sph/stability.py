@@ -86,14 +86,15 @@ def scan(kernel, grid=GRID, tol: float = TOL, particles: int = 400, t_end: float
 def kernel_facts(kernel) -> dict:
     """Beside the dynamics: the 1D Fourier sign (Dehnen & Aly 2012) and criterion 2, w_1'(0+) = 0 (Eq. 8)."""
     from kernelsym import catalogue
-    from kernelsym.codegen import numeric
+    from kernelsym.analysis import analyse
     from kernelsym.fourier import fourier_sign
 
     kernel = catalogue.get(kernel) if isinstance(kernel, str) else kernel
     sign = fourier_sign(kernel, 1)
-    dw0 = float(numeric(kernel, 1).dw(0.0)) + 0.0  # + 0.0: no -0.0 in the output
+    exact = analyse(kernel)  # criterion 2 decided exactly, not from floats
+    dw0 = float(exact.dwdq_at_0) + 0.0  # + 0.0: no -0.0 in the output
     return {"name": kernel.name, "fourier": {"nonnegative": bool(sign["nonnegative"]), "min": float(sign["min"])},
-            "criterion2": {"dw0": dw0, "satisfied": abs(dw0) <= 1e-12}}
+            "criterion2": {"dw0": dw0, "satisfied": bool(exact.criterion2)}}
 
 
 def stability(kernels, grid=GRID, tol: float = TOL, particles: int = 400) -> dict:
