@@ -8,14 +8,11 @@ parser makes every decimal literal exact, so exact input never yields one otherw
 
 from __future__ import annotations
 
-import signal
-import threading
-from contextlib import contextmanager
-
 import mpmath
 import sympy as sp
 
 from kernelsym.symbols import q
+from kernelsym.timelimit import OutOfTime, time_limit  # re-exported: the analysis modules import them from here
 
 #: digits of the mpmath fallback (quadrature and sign grids)
 DPS = 30
@@ -60,34 +57,6 @@ def tidy(value: sp.Expr) -> sp.Expr:
         return value
     value = sp.expand_log(value, force=True)
     return sp.factor(value) if sp.count_ops(value) < 400 else value
-
-
-class OutOfTime(BaseException):
-    """Raised by the alarm inside a SymPy call over its budget (BaseException: SymPy cannot swallow it)."""
-
-
-@contextmanager
-def time_limit(seconds: float):
-    """Interrupt the body after ``seconds`` (SIGALRM; only in the main thread, without another timer)."""
-    usable = (hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
-              and signal.getitimer(signal.ITIMER_REAL)[0] == 0)
-    if not usable:
-        yield
-        return
-    armed = [True]
-
-    def on_alarm(signum, frame):
-        if armed[0]:
-            raise OutOfTime
-
-    previous = signal.signal(signal.SIGALRM, on_alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        armed[0] = False
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
 
 
 def constant_factor(expr: sp.Expr) -> tuple[sp.Expr, sp.Expr]:

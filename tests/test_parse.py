@@ -319,8 +319,9 @@ def test_sentinel_catches_sympify_of_text():
     assert calls
 
 
-def test_parser_source_never_calls_eval_or_sympify():
-    tree = ast.parse(Path(parse.__file__).read_text())
+@pytest.mark.parametrize("module", ["parse", "astbuild", "whitelist", "parselimits", "timelimit"])
+def test_parser_source_never_calls_eval_or_sympify(module):
+    tree = ast.parse((Path(parse.__file__).parent / f"{module}.py").read_text())
     names = {node.id for node in ast.walk(tree) if isinstance(node, ast.Name)}
     attributes = {node.attr for node in ast.walk(tree) if isinstance(node, ast.Attribute)}
     modules = {alias.name for node in ast.walk(tree) if isinstance(node, ast.Import) for alias in node.names}
