@@ -6,7 +6,8 @@ The top of the pipeline. :func:`make_report` runs the stages, each timed:
 2. ``criteria``: M, N, l1, l2 on the paper's grid (:func:`data.criteria_section`);
 3. ``shocktube``: the 400-particle shock tube of Sect. 5 (``sph``, imported here lazily);
 4. ``figures``: Figs. 2-6 (:mod:`kernelsym.figures`) and Fig. 7 (``sph.plotting``) written to ``figures/``;
-5. ``render``: the data through the LaTeX template (:mod:`kernelsym.report.render`) to ``report.tex``;
+5. ``render``: the data through the LaTeX template (:mod:`kernelsym.report.render`) to ``report.tex``,
+   once the paper's claims are decided from it (:mod:`kernelsym.report.claims`);
 6. ``pdf``: latexmk or pdflatex where installed (:mod:`kernelsym.report.pdf`).
 
 A failure in one kernel's stage is recorded in the data (``failures``) and reported through ``warn``;
@@ -24,6 +25,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from kernelsym.report import claims as C
 from kernelsym.report import data as D
 
 __all__ = ["ReportFiles", "make_report"]
@@ -206,8 +208,8 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
         ``progress(line)`` for stage-by-stage progress (None: silent); ``warn(line)`` for failures
         (default: stderr).
     """
-    from kernelsym.outfiles import dumps, write_atomic
     from kernelsym.criteria import grid
+    from kernelsym.outfiles import dumps, write_atomic
     from kernelsym.report import pdf as P
     from kernelsym.report import render as R
 
@@ -233,6 +235,7 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
     grid_data = D.grid_section(g)
     data = D.assemble(entries, grid_data, shocktube, {"requested": figures, "files": fig_paths}, st.failures,
                       D.conventions(entries, grid_data, shocktube, notes))
+    data["claims"] = C.evaluate(data)
     t0 = time.perf_counter()
     tex_path = out_dir / "report.tex"
     write_atomic(tex_path, R.render(data))

@@ -10,9 +10,10 @@ Pure apart from calling the computations (no files, no terminal). The layout (``
 * ``grid``: the (u/d, alpha) grid of Eqs. (11)-(12); ``rankings``: l1 and l2 ranks (1 = best).
 * ``shocktube``: ``params`` (the scene), ``exact`` (the waves at t_end), ``runs`` (:func:`run_entry`,
   :func:`failed_run`).
-* ``figures``: ``requested`` and ``files`` (name -> path relative to the report directory); ``claims``
-  (:mod:`kernelsym.report.claims`); ``conventions`` (``[{topic, text}]``); ``versions``; ``failures``
-  (``[{kernel, stage, message}]``).
+* ``figures``: ``requested`` and ``files`` (name -> path relative to the report directory);
+  ``conventions`` (``[{topic, text}]``); ``versions``; ``failures`` (``[{kernel, stage, message}]``).
+* ``claims``: added by :func:`kernelsym.report.make_report` from the rest
+  (:func:`kernelsym.report.claims.evaluate`, which reads this module's data, never the reverse).
 * Added after rendering, in ``report.json`` only: ``output`` (PDF name, pages, engine, LaTeX errors) and
   ``timing`` (seconds per stage and per kernel: the only non-deterministic part, never in the ``.tex``).
 """
@@ -26,8 +27,6 @@ import numpy as np
 
 #: |M - 1| or |N| at or below this is rounding: the value is exact there (no "worst" location)
 EXACT = 1e-12
-#: relative tolerance when asking whether the worst value sits at an end of the u/d range (ties)
-TIE = 1e-9
 FORMAT = "kernelsym-report/1"
 PACKAGES = ("kernelsym", "sympy", "numpy", "numba", "mpmath", "matplotlib")
 
@@ -275,10 +274,8 @@ def versions() -> dict:
 
 def assemble(entries: list[dict], grid: dict | None, shocktube: dict | None, figures: dict, failures: list[dict],
              conventions: list[dict]) -> dict:
-    """The whole report as data, claims evaluated from it (:func:`kernelsym.report.claims.evaluate`)."""
-    from kernelsym.report import claims
-
-    data = {
+    """The whole report as data, before its ``claims`` are evaluated from it (:mod:`kernelsym.report.claims`)."""
+    return {
         "format": FORMAT,
         "title": "SPH kernels against the criteria of the paper",
         "paper": "On criteria for smoothed particle hydrodynamics kernels in stable field",
@@ -286,5 +283,3 @@ def assemble(entries: list[dict], grid: dict | None, shocktube: dict | None, fig
         "shocktube": shocktube, "figures": figures, "failures": failures,
         "conventions": conventions, "versions": versions(),
     }
-    data["claims"] = claims.evaluate(data)
-    return data
