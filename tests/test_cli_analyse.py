@@ -102,6 +102,9 @@ def test_user_kernel_from_a_file(capsys, tmp_path):
     (["analyse", "--expr", "1 - q"], "--support"),
     (["analyse", "b-spline", "--dim", "4"], "dim"),
     (["analyse"], "kernel"),
+    (["analyse", "--expr", "-q", "--support", "2"], "needs '='"),
+    (["analyse", "--expr", "sqrt(q - 1)", "--support", "2"], "finite and real"),
+    (["analyse", "--expr", "q.__class__", "--support", "2"], "attribute"),
 ])
 def test_bad_input_is_one_line_and_exit_2(argv, fragment, capsys):
     code, out, err = run(argv, capsys)

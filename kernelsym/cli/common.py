@@ -25,6 +25,8 @@ class Parser(argparse.ArgumentParser):
     """An ``ArgumentParser`` whose errors are one line: ``error: ...`` and exit code 2."""
 
     def error(self, message):
+        if "expected one argument" in message:
+            message += " (a value that starts with '-' needs '=', e.g. --expr=-q**2+4)"
         raise UsageError(f"{message} (see '{self.prog} --help')")
 
 
