@@ -135,6 +135,17 @@ def test_shock_tube_claims_from_data(ten):
     assert v["quadric2-shock"] == claims.NOT and v["shock-position"] == claims.PARTLY
 
 
+def test_quadric2_far_but_stable_depends_on_the_other_time_steps(ten):
+    runs = [_run("q-spline"), _run("quadric-1"), _run("quadric-2", density=0.1), _run("quartic")]
+    stable = [{"dt_factor": f, "dt": 0.003 * f, "courant": 0.237 * f, "steps": round(50 / f), "status": "ok",
+               "failure": None} for f in (0.5, 2.0)]
+    runs[2]["probes"] = stable
+    assert _with_runs(ten, runs)["quadric2-shock"] == claims.PARTLY  # far, stable at every time step
+    runs[2]["probes"] = [stable[0], {**stable[1], "status": "unstable",
+                                     "failure": {"step": 15, "time": 0.09, "particle": 0, "reason": "x"}}]
+    assert _with_runs(ten, runs)["quadric2-shock"] == claims.REPRODUCED  # far, and unstable at 2 dt
+
+
 def test_criterion1_critical_compares_spearman_correlations(ten):
     crit = {e["id"]: e["criteria"] for e in ten["kernels"]}
     ids = ("q-spline", "b-spline", "cosine", "quartic", "quadric-1")  # B-spline and Cosine swap places by l2

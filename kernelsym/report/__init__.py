@@ -116,7 +116,8 @@ def _shocktubes(st: _Stages, kernels, particles: int, started) -> tuple[list[dic
             runs.append(D.failed_run(kernel, _message(result)))
             results.append(None)
         else:
-            runs.append(D.run_entry(kernel, result))
+            result, probes = result
+            runs.append(D.run_entry(kernel, result, probes))
             results.append(result)
         timing = {} if results[-1] is None else results[-1].summary.get("timing") or {}
         dt = (timing.get("compile_s", 0.0) + timing.get("run_s", 0.0)) if started else time.perf_counter() - t0

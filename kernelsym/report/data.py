@@ -127,18 +127,34 @@ def rankings(entries: list[dict]) -> dict:
 
 # -- the shock tube (Sect. 5) ------------------------------------------------------------------
 
+PROBES = (0.5, 2.0)  # the same run at half and at twice the time step (same end time)
+
+
 def shock_task(task: tuple) -> object:
     """Run one shock tube (``task`` = (kernel, particles)); a picklable, module-level function for a worker.
 
-    Returns the :class:`sph.run.ShockTubeResult`, or the exception it raised (so a worker never dies of it).
+    Returns ``(result, probes)``: the :class:`sph.run.ShockTubeResult` at the scene's time step, and the
+    status of the same run at each time-step factor in :data:`PROBES` -- whether a kernel's run is stable
+    only at one time step is part of the result. Returns the exception instead if the main run raised (so a
+    worker never dies of it).
     """
     from sph.run import run_shocktube
 
     kernel, particles = task
     try:
-        return run_shocktube(kernel, particles=particles, threads=1)
+        result = run_shocktube(kernel, particles=particles, threads=1)
     except Exception as exc:  # one kernel's failure is that kernel's result
         return exc
+    dt = result.summary["dt"]
+    probes = []
+    for factor in PROBES:
+        try:
+            s = run_shocktube(kernel, particles=particles, dt=dt * factor, threads=1).summary
+            probes.append({"dt_factor": factor, "dt": s["dt"], "courant": s["courant"], "steps": s["steps"],
+                           "status": s["status"], "failure": s["failure"]})
+        except Exception as exc:
+            probes.append({"dt_factor": factor, "status": "failed", "failure": None, "message": str(exc)})
+    return result, probes
 
 
 def exact_solution(particles: int):
@@ -166,8 +182,9 @@ def _signed(x, fields, exact, inside) -> dict:
             **{f: float(np.mean(fields[f][inside] - exact[f][inside])) for f in ("density", "pressure")}}
 
 
-def run_entry(kernel, result) -> dict:
-    """One run as data: status, failure, error norms (sph.norms), relative L1, signed errors near the shock.
+def run_entry(kernel, result, probes=()) -> dict:
+    """One run as data: status, failure, error norms (sph.norms), relative L1, signed errors near the shock,
+    and the ``probes`` (the same run at other time steps: status and failure).
 
     ``relative_L1[f]`` = L1(f) / mean |f_exact| over the norm window. ``near_shock`` holds the mean
     signed error (SPH - exact) of density and pressure ``ahead`` of the exact shock (x_s < x <= x_s + 3h)
@@ -179,7 +196,7 @@ def run_entry(kernel, result) -> dict:
     summary.pop("timing", None)  # wall-clock times go to the report's "timing" only (not deterministic)
     entry = {"kernel": kernel.id, "name": kernel.name, "status": summary["status"], "failure": summary["failure"],
              "errors": summary["errors"], "shock_position": summary["shock_position"], "relative_L1": None,
-             "near_shock": None, "summary": summary}
+             "near_shock": None, "probes": list(probes), "summary": summary}
     if summary["status"] != "ok":
         return entry
     _, sol, _ = exact_solution(summary["particles"])
@@ -201,7 +218,8 @@ def run_entry(kernel, result) -> dict:
 def failed_run(kernel, message: str) -> dict:
     """A run that raised instead of finishing (distinct from ``unstable``, which is a result)."""
     return {"kernel": kernel.id, "name": kernel.name, "status": "failed", "failure": None, "message": message,
-            "errors": None, "shock_position": None, "relative_L1": None, "near_shock": None, "summary": None}
+            "errors": None, "shock_position": None, "relative_L1": None, "near_shock": None, "probes": [],
+            "summary": None}
 
 
 def shocktube_section(runs: list[dict], particles: int) -> dict:

@@ -185,6 +185,19 @@ def _status(r: dict) -> str:
     return rf"\textcolor{{bad}}{{failed}}: {escape(r['message'])}"
 
 
+def _probes(r: dict) -> str:
+    """Status of the run at the other time steps: 'stable' or 'unstable (step n)' each."""
+    words = []
+    for p in r.get("probes") or []:
+        if p["status"] == "ok":
+            words.append(r"\textcolor{ok}{stable}")
+        elif p["status"] == "unstable":
+            words.append(rf"\textcolor{{bad}}{{unstable}} (step {p['failure']['step']})")
+        else:
+            words.append(r"\textcolor{bad}{failed}")
+    return ", ".join(words) or "--"
+
+
 def shocktube(data: dict) -> str:
     st = data["shocktube"]
     if st is None:
@@ -196,9 +209,11 @@ def shocktube(data: dict) -> str:
              rf"$x = {num(x['rarefaction_head'])}$ to ${num(x['rarefaction_tail'])}$, contact at "
              rf"${num(x['contact'])}$, shock at $x = {num(x['shock'])}$.\par" + "\n")
     runs = st["runs"]
-    status = _longtable(r"@{}L{2.6cm} L{10.4cm} l@{}", ["Kernel", "Status", "Shock at"],
-                        [[escape(r["name"]), _status(r), m(r["shock_position"])] for r in runs],
-                        r"Shock-tube runs: status and measured shock position.")
+    status = _longtable(r"@{}L{2.6cm} L{7.4cm} L{3.0cm} l@{}", ["Kernel", "Status", r"at $\Delta t/2$, $2\Delta t$",
+                                                               "Shock at"],
+                        [[escape(r["name"]), _status(r), _probes(r), m(r["shock_position"])] for r in runs],
+                        r"Shock-tube runs: status, the same run at half and twice the time step (same end time), "
+                        r"and the measured shock position.")
     rows = []
     for r in runs:
         if r["status"] != "ok":
