@@ -78,14 +78,16 @@ def convergence(data: dict, path) -> Path:
 
 
 def stability(data: dict, path) -> Path:
-    """The stable Courant range of each kernel (bar to max_stable), grid runs marked, with the kernel facts."""
+    """The stable Courant range of each kernel (bar to max_stable), grid and scene-dt runs marked, kernel facts."""
     rows = data["kernels"]
     fig, (ax,) = _figure(height=0.45 * len(rows) + 1.4)
     top = max(data["grid"])
     for y, r in enumerate(rows):
         if r["max_stable_courant"] is not None:
             ax.barh(y, r["max_stable_courant"], color="tab:green", alpha=0.6, height=0.6)
-        edge = "none stable" if r["max_stable_courant"] is None else f"{r['max_stable_courant']:.3g}"
+        edge = "none stable on the grid" if r["max_stable_courant"] is None else f"{r['max_stable_courant']:.3g}"
+        if r.get("stable_above_edge"):  # the stable set is not one interval
+            edge += "; yet stable above the edge at " + ", ".join(f"{c:.3g}" for c in r["stable_above_edge"])
         ax.annotate(edge, (r["max_stable_courant"] or 0.0, y), textcoords="offset points", xytext=(4, 5),
                     fontsize=7, fontweight="bold")
         start = r["first_unstable_courant"]
@@ -94,6 +96,9 @@ def stability(data: dict, path) -> Path:
         for run in r["scan"]:
             ok = run["status"] == "ok"
             ax.plot(run["courant"], y, "o" if ok else "x", color="k" if ok else "tab:red", ms=3)
+        if r.get("scene_run"):  # the scene's own dt: a diamond, filled when stable
+            ok = r["scene_run"]["status"] == "ok"
+            ax.plot(r["scene_run"]["courant"], y, "D", ms=5, mec="k" if ok else "tab:red", mfc="k" if ok else "none")
     labels = []
     for r in rows:
         notes = [] if r["fourier"]["nonnegative"] else ["FT<0"]
@@ -103,8 +108,9 @@ def stability(data: dict, path) -> Path:
     ax.invert_yaxis()
     ax.set(xlim=(0, top * 1.02), xlabel="Courant number C = c_max dt / h",
            title=f"Largest stable Courant number, shock tube to t = {data['t_end']:g}")
-    ax.axvline(0.003 * data["c_max"] / 0.015, color="k", lw=0.6, ls=":")  # the paper's dt = 0.003, h = 0.015
-    ax.annotate("paper's dt", (0.003 * data["c_max"] / 0.015, len(rows) - 0.5), fontsize=7, xytext=(2, 0),
+    paper = data.get("scene_courant", 0.003 * data["c_max"] / 0.015)  # the paper's dt = 0.003, h = 0.015
+    ax.axvline(paper, color="k", lw=0.6, ls=":")
+    ax.annotate("paper's dt (diamond: its run)", (paper, len(rows) - 0.5), fontsize=7, xytext=(2, 0),
                 textcoords="offset points")
     ax.grid(True, axis="x", alpha=0.3)
     return _save(fig, path)

@@ -17,6 +17,15 @@ unstable grid value C_u after stable ones, and bisected between the grid value b
 ``first_unstable_courant`` the first unstable one. A kernel unstable already at the first
 grid value has no stable Courant number (None); one stable on the whole grid has no
 first unstable value (None).
+
+The bisection assumes that the stable Courant numbers form one interval [0, C_edge]. That
+is checked, not assumed: the scene's own time step (the paper's dt = 0.003, C = 0.2366) is
+run as well (``scene_run``), and every stable run above ``first_unstable_courant`` (grid or
+scene) is listed in ``stable_above_edge``, an unstable scene run below ``max_stable_courant``
+in ``unstable_below_edge``; ``one_stable_interval`` is False when either is not empty. Then
+``max_stable_courant`` is only the top of the lowest stable interval (None when the first
+grid value fails). Quadric 2 is the case in point: stable at the paper's dt, yet unstable at
+every grid value from 0.05 to 1.5.
 """
 
 from __future__ import annotations
@@ -43,14 +52,30 @@ def time_step(courant: float, particles: int = 400, t_end: float = T_END) -> tup
     return dt, max(1, round(t_end / dt))
 
 
-def courant_run(kernel, courant: float, particles: int = 400, t_end: float = T_END) -> dict:
-    """One run at Courant number ``courant``: {"courant", "dt", "steps", "status", "failure", "L1_density"}."""
+def _run(kernel, courant: float, dt: float, steps: int, particles: int) -> dict:
     from sph.run import run_shocktube
 
-    dt, steps = time_step(courant, particles, t_end)
     s = run_shocktube(kernel, particles=particles, dt=dt, steps=steps).to_json()
     return {"courant": courant, "dt": dt, "steps": steps, "status": s["status"], "failure": s["failure"],
             "L1_density": s["errors"]["density"]["L1"]}
+
+
+def courant_run(kernel, courant: float, particles: int = 400, t_end: float = T_END) -> dict:
+    """One run at Courant number ``courant``: {"courant", "dt", "steps", "status", "failure", "L1_density"}."""
+    dt, steps = time_step(courant, particles, t_end)
+    return _run(kernel, courant, dt, steps, particles)
+
+
+def scene_courant(particles: int = 400) -> float:
+    """C = c_max dt / h of the scene's own time step (0.003 at h = 0.015, N = 400: C = 0.2366)."""
+    params = scene.scaled({"particles": particles})
+    return c_max(particles) * params["dt"] / params["h"]
+
+
+def scene_run(kernel, particles: int = 400, t_end: float = T_END) -> dict:
+    """:func:`courant_run` at the scene's own dt (exactly the run of ``sph shocktube``), not dt(C)."""
+    dt = scene.scaled({"particles": particles})["dt"]
+    return _run(kernel, scene_courant(particles), dt, max(1, round(t_end / dt)), particles)
 
 
 def _stable(run: dict) -> bool:
@@ -58,7 +83,7 @@ def _stable(run: dict) -> bool:
 
 
 def scan(kernel, grid=GRID, tol: float = TOL, particles: int = 400, t_end: float = T_END) -> dict:
-    """The grid scan and the bisection of the stability edge of one kernel (see the module doc)."""
+    """The grid scan, the bisection of the stability edge and the scene-dt check of one kernel (module doc)."""
     from sph.sweep import kernel_id
 
     runs = [courant_run(kernel, c, particles, t_end) for c in grid]
@@ -78,9 +103,16 @@ def scan(kernel, grid=GRID, tol: float = TOL, particles: int = 400, t_end: float
                 lo = mid
             else:
                 hi, failure = mid, run["failure"]
-    stable_above = [r["courant"] for r in runs[(first or 0) + 1:] if first is not None and _stable(r)]
+    at_scene = scene_run(kernel, particles, t_end)
+    stable_above = sorted(r["courant"] for r in (*runs, at_scene) if hi is not None and _stable(r)
+                          and r["courant"] > hi)
+    # grid and bisection runs below lo are stable by construction: only the scene run can fail there
+    unstable_below = [at_scene["courant"]] if lo is not None and not _stable(at_scene) and \
+        at_scene["courant"] < lo else []
     return {"kernel": kernel_id(kernel), "max_stable_courant": lo, "first_unstable_courant": hi,
-            "failure": failure, "stable_above_edge": stable_above, "scan": runs, "bisection": bisection}
+            "failure": failure, "stable_above_edge": stable_above, "unstable_below_edge": unstable_below,
+            "one_stable_interval": not (stable_above or unstable_below), "scene_run": at_scene, "scan": runs,
+            "bisection": bisection}
 
 
 def kernel_facts(kernel) -> dict:
@@ -105,4 +137,4 @@ def stability(kernels, grid=GRID, tol: float = TOL, particles: int = 400) -> dic
         head = {key: s.pop(key) for key in ("kernel", "max_stable_courant", "first_unstable_courant", "failure")}
         rows.append({**head, **facts, **s})
     return {"kernels": rows, "grid": list(grid), "tol": tol, "t_end": T_END, "particles": particles,
-            "c_max": c_max(particles)}
+            "c_max": c_max(particles), "scene_courant": scene_courant(particles)}

@@ -40,6 +40,7 @@ def test_unstable_run_exits_3_and_still_writes_json(tmp_path, capsys):
     ["--kernel", "nope"], ["--steps", "0"], ["--boundary", "wall"], ["--backend", "gpu"], ["--particles", "x"],
     ["--expr", "1-q"], ["--kernel", "b-spline", "--expr", "1-q", "--support", "1"], ["--paper"],
     ["--out", "somewhere"], ["--paper", "--kernel", "quartic", "--out", "d"], ["--window", "1", "0"],
+    ["--paper", "--out", "d", "--plot", "f.png"],
 ])
 def test_bad_input_exits_2_with_one_line(argv, capsys):
     assert main(["shocktube", *argv]) == 2
@@ -84,3 +85,41 @@ def test_bench_data_with_a_small_cap():
 def test_bench_cli_bad_cap(capsys):
     assert main(["bench", "--max-particles", "0"]) == 2
     assert capsys.readouterr().err.startswith("error: ")
+
+
+def test_paper_reproduces_fig7_end_to_end(tmp_path, capsys):
+    """``--paper --out DIR``: the four kernels, Fig. 7 (four panels, exact solution drawn) and the error table."""
+    from sph.cli.shocktube import PAPER_KERNELS
+    from sph.plotting import figure7
+    from sph.run import run_shocktube
+
+    out = tmp_path / "fig7"
+    assert main(["shocktube", "--paper", "--out", str(out), "--json", "-"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert [s["kernel"] for s in data["kernels"]] == list(PAPER_KERNELS) == ["q-spline", "quadric-1", "quadric-2",
+                                                                             "quartic"]
+    assert all(s["status"] == "ok" and (s["particles"], s["steps"], s["dt"]) == (400, 50, 0.003)
+               for s in data["kernels"])
+    assert sorted(p.name for p in out.iterdir()) == ["errors.csv", "errors.json", "fig7.pdf", "fig7.png"]
+    assert json.loads((out / "errors.json").read_text()) == data
+    assert (out / "fig7.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (out / "fig7.pdf").read_bytes()[:5] == b"%PDF-"
+    rows = (out / "errors.csv").read_text().splitlines()
+    assert rows[0].startswith("kernel,status,density_L1,") and len(rows) == 5
+    for row, s in zip(rows[1:], data["kernels"], strict=True):
+        cells = row.split(",")
+        assert cells[:2] == [s["kernel"], "ok"] and float(cells[2]) == s["errors"]["density"]["L1"]
+    # quadric-2 is far from the exact solution (Fig. 7), the others close to it
+    l1 = {s["kernel"]: s["errors"]["density"]["L1"] for s in data["kernels"]}
+    assert l1["quadric-2"] > 5 * max(v for k, v in l1.items() if k != "quadric-2")
+    # the figure: density, pressure, velocity, energy panels, each with the exact solution and one series per kernel
+    results = [run_shocktube(k, steps=5) for k in PAPER_KERNELS]
+    fig = figure7(results, results[0].solution, results[0].summary["t_end"])
+    assert [ax.get_ylabel() for ax in fig.axes] == ["density", "pressure", "velocity", "internal energy"]
+    for ax in fig.axes:
+        assert [line.get_label() for line in ax.get_lines()] == ["exact", "Q-spline", "Quadric 1", "Quadric 2",
+                                                                  "Quartic"]
+    # the readable form prints the error table
+    assert main(["shocktube", "--paper", "--out", str(out), "--steps", "5"]) == 0
+    text = capsys.readouterr().out
+    assert text.splitlines()[0].split()[:3] == ["kernel", "status", "density"] and "wrote " in text

@@ -70,3 +70,60 @@ def test_cli_stability_json_keys(tmp_path, capsys):
     assert row["first_unstable_courant"] == 0.05 and row["failure"]["step"] >= 1
     assert {"fourier", "criterion2"} <= set(row)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["stability.json", "stability.png"]
+
+
+def _fake_runs(monkeypatch, stable):
+    """Replace the solver by ``stable(C)``: the scan's logic on exact, made-up stability sets."""
+    def fake(kernel, courant, dt, steps, particles):
+        ok = stable(courant)
+        failure = None if ok else {"step": 1, "time": dt, "particle": 0, "reason": "energy <= 0"}
+        return {"courant": courant, "dt": dt, "steps": steps, "status": "ok" if ok else "unstable",
+                "failure": failure, "L1_density": 0.01 if ok else None}
+
+    monkeypatch.setattr(stability, "_run", fake)
+
+
+def test_a_stable_set_of_two_intervals_is_flagged(monkeypatch):
+    _fake_runs(monkeypatch, lambda c: c <= 0.25 or 0.35 <= c <= 0.45)
+    s = stability.scan("b-spline", grid=(0.1, 0.2, 0.3, 0.4, 0.5), tol=0.01)
+    # bisection of [0.2, 0.3]: 0.25 stable, 0.275, 0.2625, 0.25625 unstable
+    assert [r["courant"] for r in s["bisection"]] == [0.25, 0.275, 0.2625, 0.25625]
+    assert (s["max_stable_courant"], s["first_unstable_courant"]) == (0.25, 0.25625)
+    assert s["stable_above_edge"] == [0.4] and s["one_stable_interval"] is False
+    assert s["scene_run"]["courant"] == pytest.approx(math.sqrt(1.4) * 0.003 / 0.015, rel=1e-15)
+    # one interval: nothing flagged
+    _fake_runs(monkeypatch, lambda c: c <= 0.25)
+    s = stability.scan("b-spline", grid=(0.1, 0.2, 0.3, 0.4, 0.5), tol=0.01)
+    assert s["stable_above_edge"] == s["unstable_below_edge"] == [] and s["one_stable_interval"] is True
+    # a hole at the scene's dt below the edge
+    _fake_runs(monkeypatch, lambda c: not 0.23 < c < 0.24)
+    s = stability.scan("b-spline", grid=(0.1, 0.2, 0.3))
+    assert s["max_stable_courant"] == 0.3 and s["first_unstable_courant"] is None
+    assert s["unstable_below_edge"] == [s["scene_run"]["courant"]] and s["one_stable_interval"] is False
+
+
+def test_the_scene_dt_is_checked_and_flags_an_island(monkeypatch):
+    # unstable at every grid value, stable at the scene's own dt only (0.2366 > the edge 0.05)
+    _fake_runs(monkeypatch, lambda c: 0.23 < c < 0.24)
+    s = stability.scan("b-spline", grid=(0.05, 0.5))
+    assert s["max_stable_courant"] is None and s["first_unstable_courant"] == 0.05
+    assert s["stable_above_edge"] == [s["scene_run"]["courant"]] and s["one_stable_interval"] is False
+    assert (s["scene_run"]["dt"], s["scene_run"]["steps"]) == (0.003, 50)
+
+
+def test_quadric_2_is_stable_at_the_paper_dt_only_and_the_table_says_so(capsys):
+    """Quadric 2: unstable at C = 0.1 and 0.3 (and every grid value), stable at the paper's C = 0.2366."""
+    from sph.cli import main
+
+    s = stability.scan("quadric-2", grid=(0.1, 0.3))
+    assert [r["status"] for r in s["scan"]] == ["unstable", "unstable"]
+    assert s["scene_run"]["status"] == "ok" and s["one_stable_interval"] is False
+    assert s["stable_above_edge"] == [pytest.approx(0.23664319132398465, rel=1e-15)]
+    # the scene run is exactly the run of 'sph shocktube --kernel quadric-2'
+    assert s["scene_run"]["L1_density"] == run_shocktube("quadric-2").to_json()["errors"]["density"]["L1"]
+    assert main(["stability", "--kernels", "quadric-2,b-spline"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    q2 = next(line for line in lines if line.startswith("quadric-2"))
+    b = next(line for line in lines if line.startswith("b-spline"))
+    assert " - *" in q2 and "0.2366" in q2 and "*" not in b
+    assert any(line.startswith("* stable above its first unstable C") for line in lines)

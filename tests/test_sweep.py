@@ -178,3 +178,20 @@ def test_cli_shocktube_target_error_runs_the_choice(tmp_path, capsys):
     assert main(["shocktube", "--target-error", "0.001", "--sweep", str(saved)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: no swept set-up") and "0.0051 (b-spline, N = 800)" in err
+
+
+def test_cli_shocktube_target_error_measures_a_sweep_when_none_is_given(monkeypatch, capsys):
+    """Without --sweep the default sweep is run on the spot (here cut to 2 kernels x 2 sizes), with progress."""
+    from sph.cli import main
+
+    monkeypatch.setattr(sweep, "KERNELS", ("b-spline", "quartic"))
+    monkeypatch.setattr(sweep, "PARTICLES", (400, 800))
+    # measured: b-spline 9.86e-3, 5.05e-3; quartic 1.045e-2, 5.42e-3: only b-spline N = 800 meets 5.2e-3
+    assert main(["shocktube", "--target-error", "0.0052", "--json", "-"]) == 0
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)
+    assert (data["choice"]["kernel"], data["choice"]["particles"], data["choice"]["candidates"]) == ("b-spline", 800, 1)
+    assert "cheapest of 1 swept set-ups (of 4 stable)" in data["choice"]["reason"]
+    assert data["kernel"] == "b-spline" and data["particles"] == 800 and data["errors"]["density"]["L1"] <= 0.0052
+    assert data["errors"]["density"]["L1"] == data["choice"]["swept_L1_density"]
+    assert "[4/4]" in captured.err

@@ -64,6 +64,8 @@ def _kernels(args) -> list:
             raise UsageError("--paper runs the paper's four kernels: leave out --kernel, --expr and --file")
         if not args.out:
             raise UsageError("--paper needs --out DIR for the figure and the error table")
+        if args.plot:
+            raise UsageError("--paper writes Fig. 7 into --out DIR: leave out --plot")
         return [catalogue.get(k) for k in PAPER_KERNELS]
     if args.out:
         raise UsageError("--out goes with --paper")
