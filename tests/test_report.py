@@ -3,6 +3,7 @@
 import copy
 import json
 import os
+import re
 from pathlib import Path
 
 import pytest
@@ -133,6 +134,9 @@ def test_shock_tube_claims_from_data(ten):
     runs[1] = _run("quadric-1", shock=0.30)
     v = _with_runs(ten, runs)
     assert v["quadric2-shock"] == claims.NOT and v["shock-position"] == claims.PARTLY
+    # no run reached the end: only the exact shock is in range, which is not the paper's observation
+    v = _with_runs(ten, [_run(k, "unstable") for k in ("q-spline", "quadric-1", "quadric-2", "quartic")])
+    assert v["shock-position"] == claims.PARTLY
 
 
 def test_quadric2_far_but_stable_depends_on_the_other_time_steps(ten):
@@ -144,17 +148,58 @@ def test_quadric2_far_but_stable_depends_on_the_other_time_steps(ten):
     runs[2]["probes"] = [stable[0], {**stable[1], "status": "unstable",
                                      "failure": {"step": 15, "time": 0.09, "particle": 0, "reason": "x"}}]
     assert _with_runs(ten, runs)["quadric2-shock"] == claims.REPRODUCED  # far, and unstable at 2 dt
+    # ... unless the others go unstable at 2 dt too: then it is that time step's limit, not Quadric 2's
+    for k in (0, 1, 3):
+        runs[k]["probes"] = [stable[0], {**stable[1], "status": "unstable", "failure": {"step": 20, "time": 0.12,
+                                                                                         "particle": 1, "reason": "x"}}]
+    assert _with_runs(ten, runs)["quadric2-shock"] == claims.PARTLY
+    runs[1]["probes"], runs[3]["probes"] = [stable[0], stable[1]], [stable[0], stable[1]]  # 2 of 3 others stable
+    assert _with_runs(ten, runs)["quadric2-shock"] == claims.REPRODUCED
+
+
+def _critical(data, runs) -> dict:
+    data = copy.deepcopy(data)
+    data["shocktube"] = {"params": {}, "exact": {}, "runs": runs}
+    return next(c for c in claims.evaluate(data) if c["id"] == "criterion1-critical")
 
 
 def test_criterion1_critical_compares_spearman_correlations(ten):
-    crit = {e["id"]: e["criteria"] for e in ten["kernels"]}
-    ids = ("q-spline", "b-spline", "cosine", "quartic", "quadric-1")  # B-spline and Cosine swap places by l2
+    changed = copy.deepcopy(ten)
+    crit = {e["id"]: e["criteria"] for e in changed["kernels"]}
+    # l1 ranks q-spline, b-spline, cosine, quartic, quadric-2, quadric-1; swap two disjoint pairs by l2 (b-spline /
+    # cosine and quadric-2 / quadric-1), so that leaving out any one kernel still leaves the two orders different
+    crit["b-spline"]["l2"], crit["cosine"]["l2"] = 0.02, 0.01
+    crit["quadric-2"]["l2"], crit["quadric-1"]["l2"] = 0.5, 0.3
+    ids = ("q-spline", "b-spline", "cosine", "quartic", "quadric-2", "quadric-1")
     by_l1, by_l2 = (sorted(ids, key=lambda k, key_=key: crit[k][key_]) for key in ("l1", "l2"))
-    assert by_l1 != by_l2
-    v = _with_runs(ten, [_run(k, density=0.01 * (1 + by_l1.index(k))) for k in ids])
-    assert v["criterion1-critical"] == claims.REPRODUCED
-    v = _with_runs(ten, [_run(k, density=0.01 * (1 + by_l2.index(k))) for k in ids])
-    assert v["criterion1-critical"] == claims.NOT
+    assert by_l1 == list(ids) and by_l2 == ["q-spline", "cosine", "b-spline", "quartic", "quadric-1", "quadric-2"]
+    c = _critical(changed, [_run(k, density=0.01 * (1 + by_l1.index(k))) for k in ids])
+    assert c["verdict"] == claims.REPRODUCED and c["numbers"]["rho"]["l1"] == pytest.approx(1.0)
+    assert c["numbers"]["jackknife_ties"] == c["numbers"]["jackknife_reversals"] == []
+    assert _critical(changed, [_run(k, density=0.01 * (1 + by_l2.index(k))) for k in ids])["verdict"] == claims.NOT
+
+
+def test_criterion1_critical_is_not_decided_by_one_kernel(ten):
+    crit = {e["id"]: e["criteria"] for e in ten["kernels"]}
+    ids = ("q-spline", "b-spline", "cosine", "quartic", "quadric-1")  # only B-spline and Cosine swap places by l2
+    by_l1 = sorted(ids, key=lambda k: crit[k]["l1"])
+    c = _critical(ten, [_run(k, density=0.01 * (1 + by_l1.index(k))) for k in ids])
+    # rho(l1) = 1 > rho(l2), but leaving out B-spline or Cosine makes the two orders the same: no verdict
+    assert c["numbers"]["rho"]["l1"] > c["numbers"]["rho"]["l2"]
+    assert c["verdict"] == claims.UNCHECKABLE and set(c["numbers"]["jackknife_ties"]) == {"b-spline", "cosine"}
+    assert "B-spline or Cosine" in c["note"] and "rests on a single kernel" in c["note"]
+    # on the real criteria of the ten, l1 and l2 differ only for B-spline and Cosine: the note says so
+    assert "but for B-spline, Cosine" in c["note"] and "no set of runs of the paper's kernels" in c["note"]
+
+
+def test_criterion1_critical_checks_the_papers_argument(ten):
+    runs = [_run("q-spline"), _run("quadric-1", density=0.0115), _run("quadric-2", density=0.135), _run("quartic")]
+    c = _critical(ten, runs)
+    assert c["verdict"] == claims.UNCHECKABLE  # the four rank the same by l1 and by l2
+    # the paper: Quadric 2 has the largest l1 and the worst run; here Quadric 1's l1 is the larger
+    assert "the worst run is Quadric 2's and the largest l1 Quadric 1's" in c["note"]
+    assert "l1 alone does not explain the worst run" in c["note"]
+    assert "Pearson of the logarithms over the 4 stable runs" in c["result"]
 
 
 def test_rank_correlation():
@@ -171,6 +216,7 @@ def test_user_kernel_joins_every_table(tmp_path, capsys):
                  "--normalise", "--shocktube", "none", "--no-pdf", "--no-figures", "--quiet", "--out", str(tmp_path),
                  "--json", str(tmp_path / "out.json")])
     assert code == 0
+    assert capsys.readouterr() == ("", "")  # --quiet: no progress, no summary line; the JSON went to its file
     data = json.loads((tmp_path / "out.json").read_text())
     user = data["kernels"][-1]
     assert user["source"] == "user" and user["status"] == "ok"
@@ -192,6 +238,7 @@ def test_default_selection_and_shock_tube_set():
     assert [k.id for k in shock_kernels(None, kernels)] == ["q-spline", "quadric-1", "quadric-2", "quartic", "mine"]
     assert [k.id for k in shock_kernels("quartic, b-spline", kernels)] == ["quartic", "b-spline"]
     assert shock_kernels("none", kernels) == []
+    assert [k.id for k in shock_kernels("table1,mine", kernels)] == [k.id for k in catalogue.TABLE1] + ["mine"]
     args = parser.parse_args(["b-spline", "quadric-1"])
     assert [k.id for k in shock_kernels(None, report_kernels(args))] == ["quadric-1"]
 
@@ -248,9 +295,35 @@ def test_pdf_compiles_with_figures_and_counts_pages(tmp_path, monkeypatch):
     assert r"\includegraphics" in files.tex.read_text()
     pages = files.data["output"]["pages"]
     assert 7 <= pages <= 12
+    log = (tmp_path / "report.log").read_text(encoding="utf-8", errors="replace")
+    assert "undefined" not in log.lower()  # no '??' reference, no undefined control sequence
+    overfull = [float(x) for x in re.findall(r"Overfull \\hbox \(([\d.]+)pt too wide\)", log)]
+    assert max(overfull, default=0.0) < 1.0, "a table or line runs into the margin"
     monkeypatch.setattr(pdf.shutil, "which", lambda name: None)  # the fallback: /Type /Pages /Count
     assert pdf.page_count(files.pdf) == pages
     assert not list(tmp_path.glob(".latex-*")) and not list(tmp_path.glob(".figures-*"))
+
+
+def test_fig7_leaves_out_unstable_runs_and_says_so(ten):
+    data = copy.deepcopy(ten)
+    data["shocktube"] = {"params": {}, "exact": {}, "runs": [_run("q-spline"), _run("double-b-spline", "unstable")]}
+    data["figures"] = {"requested": True, "files": {"fig7": "figures/fig7.pdf"}, "fig7_runs": ["q-spline"]}
+    block = render._figures(data, fig7=True)
+    assert r"Not drawn, as they stopped before the end time (Table~\ref{tab:runs}): double-b-spline (unstable at " \
+           r"step 12, $t = 0.036$)." in block
+    data["shocktube"]["runs"] = [_run("q-spline", "unstable")]
+    data["figures"] = {"requested": True, "files": {}, "fig7_runs": []}
+    assert "no run reached the end time" in render._figures(data, fig7=True)
+
+
+def test_prose_typesets_the_datas_notation():
+    assert render.prose("rho(l1, density L1) = 0.6 when l1's is larger") == (
+        r"$\rho$($l_1$, density $L_1$) = 0.6 when $l_1$'s is larger")
+    assert render.prose("max |N(u = d/2, alpha)| <= 1e-12; 8.52e-05") == (
+        r"max $|N(u = d/2, \alpha)|$ $\le$ $10^{-12}$; $8.52 \times 10^{-5}$")
+    assert render.prose("dW/dq(0+) and W'(0+)/alpha, sigma_1, C^k, |exact|") == (
+        r"$\mathrm{d}W/\mathrm{d}q(0^+)$ and $W'(0^+)$/$\alpha$, $\sigma_{1}$, $C^k$, $|\text{exact}|$")
+    assert render.prose("'1/X, 2' 50% a&b t_end --shocktube") == r"`1/X, 2' 50\% a\&b t\_end -{}-shocktube"
 
 
 def test_latex_errors_are_parsed_and_no_pdf_is_left(tmp_path):

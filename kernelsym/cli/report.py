@@ -22,8 +22,9 @@ def add_arguments(parser) -> None:
     add_kernel_arguments(parser, many=True)
     parser.add_argument("--out", metavar="DIR", default="report", help="output directory (default: report)")
     parser.add_argument("--shocktube", metavar="KERNEL,...",
-                        help="kernels for the shock tube, comma-separated, or 'none' (default: the paper's four "
-                             "among the selected kernels, and every user kernel)")
+                        help="kernels for the shock tube, comma-separated; 'table1' for the ten Table 1 kernels, "
+                             "'none' for no shock tube (default: the paper's four among the selected kernels, and "
+                             "every user kernel)")
     parser.add_argument("--particles", metavar="N", type=int, default=400,
                         help="shock-tube particles, a multiple of 5 (default: the paper's 400)")
     parser.add_argument("--pdf", action=argparse.BooleanOptionalAction, default=True,
@@ -59,6 +60,9 @@ def shock_kernels(text: str | None, kernels: list) -> list:
     ids = [t.strip() for t in text.split(",") if t.strip()]
     if ids in ([], ["none"]):
         return []
+    if "table1" in ids:  # shorthand for the ten Table 1 kernels, in the paper's order
+        at = ids.index("table1")
+        ids[at:at + 1] = [k.id for k in catalogue.TABLE1]
     by_id = {k.id: k for k in kernels}
     out = []
     for i in dict.fromkeys(ids):

@@ -5,7 +5,8 @@ The top of the pipeline. :func:`make_report` runs the stages, each timed:
 1. ``analysis``: exact analysis and Fourier sign of every kernel (:func:`data.analysis_section`);
 2. ``criteria``: M, N, l1, l2 on the paper's grid (:func:`data.criteria_section`);
 3. ``shocktube``: the 400-particle shock tube of Sect. 5 (``sph``, imported here lazily);
-4. ``figures``: Figs. 2-6 (:mod:`kernelsym.figures`) and Fig. 7 (``sph.plotting``) written to ``figures/``;
+4. ``figures``: Figs. 2-6 (:mod:`kernelsym.figures`), drawn while the shock tubes still run, and Fig. 7
+   (``sph.plotting``, the runs that reached the end time) written to ``figures/``;
 5. ``render``: the data through the LaTeX template (:mod:`kernelsym.report.render`) to ``report.tex``,
    once the paper's claims are decided from it (:mod:`kernelsym.report.claims`);
 6. ``pdf``: latexmk or pdflatex where installed (:mod:`kernelsym.report.pdf`).
@@ -129,7 +130,7 @@ def _shocktubes(st: _Stages, kernels, particles: int, started) -> tuple[list[dic
         st.say(f"shocktube {i}/{len(kernels)}: {kernel.id} {status} ({dt:.1f} s)")
     st.timing["shocktube"] = time.perf_counter() - start
     if started:
-        st.timing["shocktube_worker"] = "the runs overlapped analysis and criteria in a worker process; " \
+        st.timing["shocktube_worker"] = "the runs overlapped analysis, criteria and Figs. 2-6 in a worker process; " \
             "'shocktube' is the wait after them, per_kernel the runs' own compile + run times"
     return runs, results
 
@@ -151,14 +152,17 @@ def _move_figures(produced: dict, fig_dir: Path) -> dict:
     return out
 
 
-def _figures(st: _Stages, kernels, results, particles: int, out_dir: Path) -> tuple[dict, dict]:
-    """Figs. 2-6 and M/N maps (kernelsym.figures), Fig. 7 (sph.plotting); name -> path relative to out_dir."""
+def _criteria_figures(st: _Stages, kernels, out_dir: Path) -> tuple[dict, dict]:
+    """Figs. 2-6 and the M/N maps of the kernels not in the paper (kernelsym.figures); name -> path, notes.
+
+    Drawn while the shock tubes still run in their worker: they need only the criteria.
+    """
     start = time.perf_counter()
     figures, notes = {}, {}
     tmp = Path(tempfile.mkdtemp(prefix=".figures-", dir=out_dir))
     try:
-        # Figs. 2-6 (kernelsym.figures); M/N maps only for the kernels not in the paper (drawing all ten
-        # maps costs more than the rest of the report: 'kernelsym figures' draws them)
+        # M/N maps only for the kernels not in the paper (drawing all ten maps costs more than the rest of the
+        # report: 'kernelsym figures' draws them)
         from kernelsym import figures as paper_figures
 
         try:
@@ -170,23 +174,39 @@ def _figures(st: _Stages, kernels, results, particles: int, out_dir: Path) -> tu
             notes.update(getattr(paper_figures, "CONVENTIONS", {}))
         except Exception as exc:
             st.fail(None, "figures", exc, "Figs. 2-6")
-        # Fig. 7: sph.plotting (imported here: the report is the only kernelsym module that uses sph)
-        done = [r for r in results if r is not None]
-        if done:
-            try:
-                from sph import plotting
-
-                _, sol, t_end = D.exact_solution(particles)
-                for suffix in (".pdf", ".png"):
-                    plotting.save(plotting.figure7(done, sol, t_end), tmp / f"fig7{suffix}")
-                figures.update(_move_figures({"fig7": [tmp / "fig7.pdf", tmp / "fig7.png"]}, out_dir / "figures"))
-            except Exception as exc:
-                st.fail(None, "figures", exc, "Fig. 7")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    st.timing["figures"] = time.perf_counter() - start
-    st.say(f"figures: {len(figures)} written ({st.timing['figures']:.1f} s)")
+    st.timing["figures_criteria"] = time.perf_counter() - start
+    st.say(f"figures: Figs. 2-6, {len(figures)} written ({st.timing['figures_criteria']:.1f} s)")
     return figures, notes
+
+
+def _shocktube_figure(st: _Stages, results, particles: int, out_dir: Path) -> tuple[dict, list]:
+    """Fig. 7 (sph.plotting) of the runs that reached the end time; name -> path, and the kernels drawn.
+
+    An unstable run stops at its failure step, so its particles are not a profile at the end time: it
+    is left out of the figure (its caption names it) and shown in the status table instead.
+    """
+    start = time.perf_counter()
+    figures, drawn = {}, []
+    done = [r for r in results if r is not None and r.status == "ok"]
+    if done:
+        tmp = Path(tempfile.mkdtemp(prefix=".figures-", dir=out_dir))
+        try:
+            from sph import plotting  # the report is the only kernelsym module that uses sph
+
+            _, sol, t_end = D.exact_solution(particles)
+            for suffix in (".pdf", ".png"):
+                plotting.save(plotting.figure7(done, sol, t_end), tmp / f"fig7{suffix}")
+            figures.update(_move_figures({"fig7": [tmp / "fig7.pdf", tmp / "fig7.png"]}, out_dir / "figures"))
+            drawn = [r.summary["kernel"] for r in done]
+        except Exception as exc:
+            st.fail(None, "figures", exc, "Fig. 7")
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+    st.timing["figures_shocktube"] = time.perf_counter() - start
+    st.say(f"figures: Fig. 7, {len(drawn)} runs drawn ({st.timing['figures_shocktube']:.1f} s)")
+    return figures, drawn
 
 
 def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: bool = True, particles: int = 400,
@@ -221,20 +241,26 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
     kernels = list(kernels) + [k for k in shock_kernels if k not in kernels]
     entries = [D.kernel_entry(k) for k in kernels]
     started = _start_shocktubes(shock_kernels, particles)
+    fig_paths, notes, fig7_runs = {}, {}, []
     try:
         st.each("analysis", entries, kernels, D.analysis_section)
         g = grid()
         st.each("criteria", entries, kernels, lambda k: {"criteria": D.criteria_section(k, g)})
+        if figures:
+            fig_paths, notes = _criteria_figures(
+                st, [k for k, e in zip(kernels, entries, strict=True) if e["criteria"]], out_dir)
         runs, results = _shocktubes(st, shock_kernels, particles, started) if shock_kernels else ([], [])
     finally:
         if started:
             started[0].shutdown(wait=True, cancel_futures=True)
     shocktube = D.shocktube_section(runs, particles) if shock_kernels else None
-    fig_paths, notes = (_figures(st, [k for k, e in zip(kernels, entries, strict=True) if e["criteria"]],
-                                 results, particles, out_dir)
-                        if figures else ({}, {}))
+    if figures and shock_kernels:
+        fig7, fig7_runs = _shocktube_figure(st, results, particles, out_dir)
+        fig_paths.update(fig7)
+    st.timing["figures"] = st.timing.get("figures_criteria", 0.0) + st.timing.get("figures_shocktube", 0.0)
     grid_data = D.grid_section(g)
-    data = D.assemble(entries, grid_data, shocktube, {"requested": figures, "files": fig_paths}, st.failures,
+    data = D.assemble(entries, grid_data, shocktube,
+                      {"requested": figures, "files": fig_paths, "fig7_runs": fig7_runs}, st.failures,
                       D.conventions(entries, grid_data, shocktube, notes))
     data["claims"] = C.evaluate(data)
     t0 = time.perf_counter()

@@ -8,13 +8,14 @@ and every number in ``result`` comes from the data. Claims concern the paper's t
 extra catalogue kernels appear in the tables but not in these verdicts.
 
 The claims live by topic: Table 1 and criteria 1-3 in :mod:`~kernelsym.report.claims_criteria`, the
-shock tube in :mod:`~kernelsym.report.claims_shocktube`; what they share (the verdicts, the look-ups,
+shock tube in :mod:`~kernelsym.report.claims_shocktube`, criterion 1 against the runs in
+:mod:`~kernelsym.report.claims_critical`; what they share (the verdicts, the look-ups,
 rank correlation) in :mod:`~kernelsym.report.verdicts`. This module runs them, in the paper's order.
 """
 
 from __future__ import annotations
 
-from kernelsym.report import claims_criteria, claims_shocktube
+from kernelsym.report import claims_criteria, claims_critical, claims_shocktube
 from kernelsym.report.verdicts import (
     NOT,
     PAPER,
@@ -32,7 +33,7 @@ __all__ = ["CLAIMS", "NOT", "PAPER", "PARTLY", "REPRODUCED", "UNCHECKABLE", "VER
            "rankdata", "spearman"]
 
 #: every claim, in the paper's order (Sect. 3-4 and Conclusion 3, then Sect. 5)
-CLAIMS = claims_criteria.CLAIMS + claims_shocktube.CLAIMS
+CLAIMS = claims_criteria.CLAIMS + claims_shocktube.CLAIMS + claims_critical.CLAIMS
 
 
 def _claim(cid, where, claim, test, verdict, result, numbers=None, note=""):

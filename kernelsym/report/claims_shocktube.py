@@ -1,8 +1,8 @@
 """The paper's claims on the shock tube of Sect. 5 (Fig. 7, Conclusion 2), decided from the runs' data.
 
 Each reads the shock-tube section (the exact Riemann waves, the runs' status, error norms and signed
-errors near the shock) through a :class:`~kernelsym.report.verdicts.Lookup`; ``criterion1-critical``
-also reads l1 and l2 (Eqs. 11-12) of the kernels that were run.
+errors near the shock) through a :class:`~kernelsym.report.verdicts.Lookup`. ``criterion1-critical``,
+which sets the runs against l1 and l2, lives in :mod:`~kernelsym.report.claims_critical`.
 """
 
 from __future__ import annotations
@@ -11,17 +11,13 @@ import numpy as np
 
 from kernelsym.report.verdicts import (
     NOT,
-    PAPER,
     PARTLY,
     REPRODUCED,
-    UNCHECKABLE,
     Lookup,
     Uncheckable,
     claim,
     g3,
     needs,
-    rankdata,
-    spearman,
 )
 
 SHOCK = ("q-spline", "quadric-1", "quadric-2", "quartic")  # the kernels the paper runs
@@ -35,7 +31,8 @@ def _run(d: Lookup, kid: str) -> dict:
     return d.runs[kid]
 
 
-def _density_l1(run: dict) -> float:
+def density_l1(run: dict) -> float:
+    """The run's density L1 error; infinity for an unstable run (it ranks worst)."""
     return run["errors"]["density"]["L1"] if run["status"] == "ok" else float("inf")
 
 
@@ -44,37 +41,59 @@ def _failure(run: dict) -> str:
     return f"unstable at step {f.get('step')} (t = {g3(f.get('time'))}): {f.get('reason')}"
 
 
+def _probe_status(run: dict, factor: float) -> str | None:
+    """The status of ``run`` repeated at ``factor`` times the time step (None when not tried)."""
+    return next((p["status"] for p in run.get("probes") or [] if p["dt_factor"] == factor), None)
+
+
 @claim("quadric2-shock", "Sect. 5, Fig. 7", "With Quadric 2 the results are unstable and far from the exact solution.",
        f"the run's status, and the same run at half and twice the time step; its density L1 error against the "
-       f"median of the other runs (far: at least {FAR:g} times). reproduced when the run, or the same run at another "
-       "time step, goes unstable and it is far; partly when it is far but stable at every time step tried.")
+       f"median of the other runs (far: at least {FAR:g} times). reproduced when it is far and the run goes unstable, "
+       "or the same run goes unstable at another time step at which most other runs stay stable (an instability "
+       "of Quadric 2, not of that time step); partly when it is far but no such instability is found.")
 @needs(None, (), runs=("quadric-2",))
 def _q2_shock(d):
     run = _run(d, "quadric-2")
-    others = [_density_l1(r) for k, r in d.runs.items() if k != "quadric-2" and r["status"] != "failed"]
-    median = float(np.median(others)) if others else None
+    others = {k: r for k, r in d.runs.items() if k != "quadric-2" and r["status"] != "failed"}
+    median = float(np.median([density_l1(r) for r in others.values()])) if others else None
     if run["status"] != "ok":
         return REPRODUCED, _failure(run), {"status": run["status"], "failure": run["failure"]}, ""
     if median is None:
         raise Uncheckable("needs at least one other shock-tube run to compare with")
-    ratio = _density_l1(run) / median
-    unstable = [p for p in run.get("probes", []) if p["status"] == "unstable"]
+    ratio = density_l1(run) / median
     far = ratio >= FAR
-    verdict = (REPRODUCED if unstable else PARTLY) if far else NOT
-    result = (f"stable to the end at the scene's time step; density L1 = {g3(_density_l1(run))}, {ratio:.3g} times "
+    result = (f"stable to the end at the scene's time step; density L1 = {g3(density_l1(run))}, {ratio:.3g} times "
               f"the median of the other runs ({g3(median)})")
-    for p in unstable:
+    own, shared = [], []
+    for p in run.get("probes") or []:
+        if p["status"] != "unstable":
+            continue
+        tried = [_probe_status(r, p["dt_factor"]) for r in others.values()]
+        stable = sum(t == "ok" for t in tried)
+        compared = sum(t is not None for t in tried)
+        (own if 2 * stable > compared or not compared else shared).append(p["dt_factor"])
         f = p["failure"]
         result += (f"; at {g3(p['dt_factor'])} times the time step (Courant {g3(p['courant'])}) it goes unstable at "
-                   f"step {f['step']} of {p['steps']} (t = {g3(f['time'])}): {f['reason']}")
-    note = ("" if unstable else
-            "Our Quadric 2 run is far from exact but stays stable at every time step tried. The paper does not state "
-            "its integrator, end treatment or viscosity parameters (ours are in Conventions).")
-    if unstable:
-        note = ("The run survives to the end only at the scene's own time step, so we read the paper's 'unstable' as "
-                "reproduced; `sph stability` scans the whole Courant range.")
-    return verdict, result, {"status": "ok", "density_L1": _density_l1(run), "median_others": median,
-                             "ratio": ratio, "unstable_probes": [p["dt_factor"] for p in unstable]}, note
+                   f"step {f['step']} of {p['steps']} (t = {g3(f['time'])}: {f['reason']}), "
+                   + (f"where {stable} of {compared} other runs stay stable" if compared else
+                      "no other run tried at that time step"))
+    verdict = (REPRODUCED if own else PARTLY) if far else NOT
+    stable_at = ["the scene's"] + [f"{g3(p['dt_factor'])} times the" for p in run.get("probes") or []
+                                   if p["status"] == "ok"]
+    if own:
+        note = (f"Stable only at {' and '.join(stable_at)} time step of those tried; at {g3(own[0])} times it goes "
+                "unstable while most other runs do not, which we read as the paper's 'unstable'. `sph stability` "
+                "scans the whole Courant range.")
+    elif shared:
+        note = ("It goes unstable only at a time step where most other runs do too (the time step's limit, not "
+                "Quadric 2's). ")
+    else:
+        note = "Our Quadric 2 run is far from exact but stays stable at every time step tried. "
+    if not own and far:
+        note += ("The paper does not state its integrator, end treatment or viscosity parameters (ours are in "
+                 "Conventions).")
+    return verdict, result, {"status": "ok", "density_L1": density_l1(run), "median_others": median,
+                             "ratio": ratio, "unstable_probes": own + shared, "own_instability": own}, note.strip()
 
 
 @claim("quadric1-front", "Sect. 5, Fig. 7",
@@ -139,7 +158,7 @@ def _shock(d):
     measured = {r["kernel"]: r["shock_position"] for r in st["runs"] if r["status"] == "ok"}
     inside = [k for k, x in measured.items() if x is not None and 0.2 <= x <= 0.25]
     ok = 0.2 <= exact <= 0.25
-    verdict = REPRODUCED if ok and len(inside) == len(measured) else PARTLY if ok else NOT
+    verdict = REPRODUCED if ok and measured and len(inside) == len(measured) else PARTLY if ok else NOT
     result = f"exact {exact:.4f} at t = {st['exact']['t_end']:g}; measured: " + \
         (", ".join(f"{d.name(k)} {g3(x)}" for k, x in measured.items()) or "no stable run")
     return verdict, result, {"exact": exact, "measured": measured}, ""
@@ -156,40 +175,5 @@ def _rarefaction(d):
     return verdict, f"head at x = {head:.4f}, tail at x = {tail:.4f}", {"head": head, "tail": tail}, ""
 
 
-@claim("criterion1-critical", "Sect. 5; Conclusion 2", "Criterion 1 is more critical than the other two.",
-       "among the paper kernels run in the shock tube, Spearman's rank correlation of l1 and of l2 with the "
-       "density L1 error (unstable runs rank worst; ties averaged): reproduced when l1's is the larger and positive, "
-       "not reproduced when l2's is larger; not checkable when the two rankings coincide.")
-def _critical(d):
-    ids = [k for k in PAPER if k in d.runs and d.runs[k]["status"] != "failed" and d.section(k, "criteria")]
-    if len(ids) < 3:
-        raise Uncheckable(f"needs at least three shock-tube runs of paper kernels with criteria (have {len(ids)})")
-    err = [_density_l1(d.runs[k]) for k in ids]
-    rho = {key: spearman([d.section(k, "criteria")[key] for k in ids], err) for key in ("l1", "l2")}
-    numbers = {"kernels": ids, "density_L1": dict(zip(ids, err, strict=True)), "rho": rho,
-               "l1_rank": dict(zip(ids, rankdata([d.section(k, "criteria")["l1"] for k in ids]).tolist(), strict=True)),
-               "l2_rank": dict(zip(ids, rankdata([d.section(k, "criteria")["l2"] for k in ids]).tolist(), strict=True)),
-               "error_rank": dict(zip(ids, rankdata(err).tolist(), strict=True))}
-    if None in rho.values():
-        raise Uncheckable("l1, l2 or the errors are all equal over these runs: no rank correlation")
-    logs = {key: float(np.corrcoef(np.log([d.section(k, "criteria")[key] for k in ids]),
-                                   np.log(np.minimum(err, 1e300)))[0, 1]) for key in ("l1", "l2")}
-    top = {key: max(ids, key=lambda k, key_=key: d.section(k, "criteria")[key_]) for key in ("l1", "l2")}
-    worst = ids[int(np.argmax(err))]
-    numbers.update({"pearson_log": logs, "largest": top, "worst_density": worst})
-    result = (f"over {d.names(ids)}: rho(l1, density L1) = {rho['l1']:.3f}, rho(l2, density L1) = "
-              f"{rho['l2']:.3f} (Pearson of the logarithms: {logs['l1']:.3f}, {logs['l2']:.3f})")
-    context = (f"The worst density error is {d.name(worst)}'s; the largest l1 of these kernels is "
-               f"{d.name(top['l1'])}'s, the largest l2 {d.name(top['l2'])}'s.")
-    if rho["l1"] == rho["l2"]:
-        same = numbers["l1_rank"] == numbers["l2_rank"]
-        return UNCHECKABLE, result, numbers, (
-            "The l1 and l2 rankings of these kernels coincide, so the rank test cannot separate criterion 1 from "
-            "criterion 3 (add kernels with --shocktube). " if same else "The two rank correlations are equal. ") \
-            + context
-    verdict = REPRODUCED if rho["l1"] > rho["l2"] and rho["l1"] > 0 else NOT if rho["l2"] > rho["l1"] else PARTLY
-    return verdict, result, numbers, context
-
-
 #: this module's claims in the paper's order
-CLAIMS = (_q2_shock, _q1_front, _agree, _shock, _rarefaction, _critical)
+CLAIMS = (_q2_shock, _q1_front, _agree, _shock, _rarefaction)

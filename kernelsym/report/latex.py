@@ -29,6 +29,84 @@ def escape(text) -> str:
     return _OPENING_QUOTE.sub(r"\1`", text)
 
 
+_GREEK = {"alpha": r"\alpha", "rho": r"\rho", "delta": r"\delta", "gamma": r"\gamma", "sigma": r"\sigma"}
+#: the plain-text notation of the data's prose (claims, conventions) and its LaTeX; see :func:`prose`
+_TOKEN = re.compile(r"""
+    (?P<abs>\|[A-Za-z0-9 ()+\-*/=,.]{1,40}\|)
+  | dW/d(?P<var>[qr])\(0(?P<plus>\+?)\)
+  | W'\(0(?P<wplus>\+?)\)
+  | (?P<sci>\b(?P<mant>\d(?:\.\d+)?)e(?P<exp>[-+]?\d+)\b)
+  | (?P<norm>\b[lL][12]\b|\bLinf\b)
+  | (?P<sub>\b(?:sigma|[A-Za-z])_[A-Za-z0-9]\b)
+  | (?P<greek>\b(?:alpha|rho|delta|gamma)\b)
+  | (?P<sum>\bsum_k\b)
+  | (?P<cls>\bC\^[a-z0-9]\b)
+  | (?P<rel>(?<=\s)(?:<=|>=|<|>)(?=\s))
+""", re.X)
+_WORD = re.compile(r"[A-Za-z]{2,}")
+
+
+def _inner(text: str) -> str:
+    """Math-mode content of a token: Greek names, ``x_s`` subscripts, longer words upright."""
+    def word(mt):
+        w = mt.group()
+        return _GREEK.get(w, rf"\text{{{w}}}")
+
+    parts = re.split(r"(\b(?:sigma|[A-Za-z])_[A-Za-z0-9]\b)", text)
+    out = []
+    for i, part in enumerate(parts):
+        if i % 2:
+            base, sub = part.rsplit("_", 1)
+            out.append(f"{_GREEK.get(base, base)}_{{{sub}}}")
+        else:
+            out.append(_WORD.sub(word, part).replace("<=", r"\le ").replace(">=", r"\ge "))
+    return "".join(out)
+
+
+def _math(mt: re.Match) -> str:
+    """The LaTeX (inline math) of one :data:`_TOKEN` match."""
+    g = mt.group
+    if g("abs"):
+        body = "|" + _inner(g("abs")[1:-1]) + "|"
+    elif g("var"):
+        body = rf"\mathrm{{d}}W/\mathrm{{d}}{g('var')}(0{'^+' if g('plus') else ''})"
+    elif g("wplus") is not None:
+        body = rf"W'(0{'^+' if g('wplus') else ''})"
+    elif g("sci"):
+        mant, exp = g("mant"), int(g("exp"))
+        body = (f"10^{{{exp}}}" if float(mant) == 1 else rf"{mant} \times 10^{{{exp}}}")
+    elif g("norm"):
+        t = g("norm")
+        body = r"L_\infty" if t == "Linf" else f"{t[0]}_{t[1]}"
+    elif g("sub") or g("greek"):
+        body = _inner(mt.group())
+    elif g("sum"):
+        body = r"\sum_k"
+    elif g("cls"):
+        body = mt.group()
+    else:
+        body = {"<=": r"\le", ">=": r"\ge", "<": "<", ">": ">"}[g("rel")]
+    return f"${body}$"
+
+
+def prose(text) -> str:
+    """Plain text of the data (claims, conventions) to LaTeX: :func:`escape`, with its notation typeset.
+
+    The data keep a plain-text notation (``l1``, ``alpha``, ``|M - 1|``, ``dW/dq(0+)``, ``sigma_1``,
+    ``8.5e-05``, ``x_s <= x``); each such token becomes inline math (``$l_1$``, ``$\\alpha$``, ...),
+    the rest is escaped. Deterministic: a fixed table of tokens, no guessing.
+    """
+    text = str(text)
+    found: list[str] = []
+
+    def hold(mt):
+        found.append(_math(mt))
+        return f"\x00{len(found) - 1}\x01"
+
+    held = escape(_TOKEN.sub(hold, text))
+    return re.sub("\x00(\\d+)\x01", lambda mt: found[int(mt.group(1))], held)
+
+
 def num(x, digits: int = DIGITS) -> str:
     """A float in math mode (no ``$``): fixed significant digits, ``a \\times 10^{b}`` outside [1e-3, 1e4)."""
     if x is None:
@@ -68,10 +146,12 @@ def expr(text: str | None) -> str:
         return r"\text{\texttt{" + escape(text) + "}}"
 
 
-def value(v: dict | None, decimal: bool = True) -> str:
+def value(v: dict | None, decimal: bool = True, newline: bool = False) -> str:
     """An exact value ``{"exact", "value", "numeric"}``: typeset, shortened by factor(together()) when that helps.
 
-    A numeric value (the mpmath fallback) is shown as its decimal only, marked with ``\\approx``.
+    A numeric value (the mpmath fallback) is shown as its decimal only, marked with ``\\approx``. With
+    ``newline`` the decimal of an irrational value goes on a line of its own (``\\newline``, for a
+    ``p{}`` table cell).
     """
     from kernelsym.errors import KernelError
     from kernelsym.parse import parse_expression
@@ -88,4 +168,6 @@ def value(v: dict | None, decimal: bool = True) -> str:
     e = short if sp.count_ops(short) < sp.count_ops(e) else e
     if e.is_Rational or not decimal or v.get("value") is None:
         return f"${sp.latex(e)}$"
+    if newline:
+        return rf"${sp.latex(e)}$\newline$\approx {num(v['value'])}$"
     return rf"${sp.latex(e)} \approx {num(v['value'])}$"

@@ -14,9 +14,9 @@ import re
 from importlib import resources
 
 from kernelsym.report import tables as T
-from kernelsym.report.latex import VERDICT_COLOUR, escape, num
+from kernelsym.report.latex import VERDICT_COLOUR, escape, num, prose
 
-__all__ = ["blocks", "escape", "fill", "num", "render", "template"]
+__all__ = ["blocks", "escape", "fill", "num", "prose", "render", "template"]
 
 _MARKER = re.compile(r"^%%([A-Z0-9_]+)%%$", re.MULTILINE)
 
@@ -63,12 +63,12 @@ def _summary(data: dict) -> str:
 def _claims_detail(data: dict) -> str:
     out = []
     for i, c in enumerate(data["claims"], start=1):
-        out.append(rf"\claim{{{i}}}{{{escape(c['claim'])}}}{{{VERDICT_COLOUR[c['verdict']]}}}{{{c['verdict']}}}"
+        out.append(rf"\claim{{{i}}}{{{prose(c['claim'])}}}{{{VERDICT_COLOUR[c['verdict']]}}}{{{c['verdict']}}}"
                    rf"{{{escape(c['where'])}}}{{{escape(c['id'])}}}")
-        out.append(rf"\claimpart{{Computed}}{{{escape(c['test'])}}}")
-        out.append(rf"\claimpart{{Result}}{{{escape(c['result'])}}}")
+        out.append(rf"\claimpart{{Computed}}{{{prose(c['test'])}}}")
+        out.append(rf"\claimpart{{Result}}{{{prose(c['result'])}}}")
         if c["note"]:
-            out.append(rf"\claimpart{{Note}}{{{escape(c['note'])}}}")
+            out.append(rf"\claimpart{{Note}}{{{prose(c['note'])}}}")
     return "\n".join(out) + "\n"
 
 
@@ -83,12 +83,28 @@ CAPTIONS = {
 }
 
 
-def _figure(name: str, path: str, names: dict) -> str:
-    caption = CAPTIONS.get(name, rf"{escape(name)}.")
+def _left_out(data: dict) -> str:
+    """The runs missing from Fig. 7 (unstable or failed before the end time), for its caption."""
+    drawn = set(data["figures"].get("fig7_runs") or [])
+    words = []
+    for r in (data["shocktube"] or {}).get("runs", []):
+        if r["kernel"] in drawn:
+            continue
+        f = r["failure"] or {}
+        words.append(escape(r["name"]) + (rf" (unstable at step {f['step']}, $t = {num(f['time'], 3)}$)"
+                                          if r["status"] == "unstable" else " (failed)"))
+    if not words:
+        return ""
+    return (r" Not drawn, as they stopped before the end time (Table~\ref{tab:runs}): " + ", ".join(words) + ".")
+
+
+def _figure(name: str, path: str, names: dict, extra: str = "") -> str:
+    caption = CAPTIONS.get(name, rf"{escape(name)}.") + extra
     if name.startswith("map-") and name[4:] in names:
         caption = (rf"$M - 1$ and $N$ of {escape(names[name[4:]])} over the $(u/d, \alpha)$ grid; the star marks the "
                    "worst point.")
-    return (f"\\begin{{figure}}[htbp]\n\\centering\n\\includegraphics[width=\\linewidth,height=0.42\\textheight,"
+    height = "0.6" if name == "fig7" else "0.42"  # Fig. 7 (four panels) has a page of its own
+    return (f"\\begin{{figure}}[htbp]\n\\centering\n\\includegraphics[width=\\linewidth,height={height}\\textheight,"
             f"keepaspectratio]{{{path}}}\n\\caption{{{caption}}}\\label{{fig:{escape(name)}}}\n\\end{{figure}}\n")
 
 
@@ -97,16 +113,19 @@ def _figures(data: dict, fig7: bool) -> str:
     files = {k: v for k, v in fig["files"].items() if (k == "fig7") == fig7}
     if files:
         names = {e["id"]: e["name"] for e in data["kernels"]}
-        return "".join(_figure(k, v, names) for k, v in files.items())
+        return "".join(_figure(k, v, names, _left_out(data) if k == "fig7" else "") for k, v in files.items())
     if not fig["requested"]:
         return r"\noindent\textit{Figures were not requested (\texttt{--no-figures}).}\par" + "\n"
+    if fig7 and data["shocktube"] is None:
+        return ""
+    if fig7 and not any(r["status"] == "ok" for r in data["shocktube"]["runs"]):
+        return r"\noindent\textit{Fig.~7: no run reached the end time (Table~\ref{tab:runs}).}\par" + "\n"
     what = "Fig.~7" if fig7 else "Figs.~2--6"
-    return (rf"\noindent\textit{{{what}: not produced (see the notes on standard error and "
-            r"\texttt{report.json}).}\par" + "\n")
+    return (rf"\noindent\textit{{{what}: not produced (Section~\ref{{sec:failures}} says why).}}\par" + "\n")
 
 
 def _conventions(data: dict) -> str:
-    items = [rf"\item[{escape(c['topic'])}] {escape(c['text'])}" for c in data["conventions"]]
+    items = [rf"\item[{prose(c['topic'])}] {prose(c['text'])}" for c in data["conventions"]]
     return "\\begin{description}\n" + "\n".join(items) + "\n\\end{description}\n"
 
 

@@ -8,7 +8,7 @@ per kernel, claim or run); a kernel whose section failed keeps its row, with the
 
 from __future__ import annotations
 
-from kernelsym.report.latex import VERDICT_COLOUR, escape, expr, m, num, value
+from kernelsym.report.latex import VERDICT_COLOUR, escape, expr, m, num, prose, value
 
 
 def _label(e: dict) -> str:
@@ -29,15 +29,20 @@ def _failed_cell(message: str, columns: int) -> str:
     return rf"\multicolumn{{{columns}}}{{L{{0.6\linewidth}}}}{{\textcolor{{bad}}{{failed:}} {escape(message)}}}"
 
 
-def _rows(rows: list[list[str]]) -> str:
-    return "\n".join(" & ".join(r) + r" \\" for r in rows)
+def _rows(rows: list[list[str]], gap: str = "") -> str:
+    """Table rows; ``gap`` (e.g. ``0.6ex``) adds that space between rows (tall cells: Table 1)."""
+    sep = f"\n\\addlinespace[{gap}]\n" if gap else "\n"
+    return sep.join(" & ".join(r) + r" \\" for r in rows)
 
 
-def _longtable(spec: str, header: list[str], rows: list[list[str]], caption: str | None = None) -> str:
+def _longtable(spec: str, header: list[str], rows: list[list[str]], caption: str | None = None,
+               gap: str = "", colsep: str = "") -> str:
+    """A ``longtable`` (header repeated on each page); ``colsep`` narrows ``\\tabcolsep`` for a wide table."""
     head = " & ".join(header) + r" \\"
     cap = rf"\caption{{{caption}}}\\" + "\n" if caption else ""
-    return (f"\\begin{{longtable}}{{{spec}}}\n{cap}\\toprule\n{head}\n\\midrule\n\\endhead\n\\bottomrule\n"
-            f"\\endfoot\n{_rows(rows)}\n\\end{{longtable}}\n")
+    table = (f"\\begin{{longtable}}{{{spec}}}\n{cap}\\toprule\n{head}\n\\midrule\n\\endhead\n\\bottomrule\n"
+             f"\\endfoot\n{_rows(rows, gap)}\n\\end{{longtable}}\n")
+    return f"{{\\setlength{{\\tabcolsep}}{{{colsep}}}\n{table}}}\n" if colsep else table
 
 
 def _yes(flag, extra: str = "") -> str:
@@ -60,7 +65,7 @@ def _cases(analysis: dict) -> str:
     return r"\fit{$\displaystyle \begin{cases}" + r" \\[0.6ex] ".join(lines) + r"\end{cases}$}"
 
 
-def _per_kernel(data: dict, spec: str, header: list[str], cells, caption: str) -> str:
+def _per_kernel(data: dict, spec: str, header: list[str], cells, caption: str, gap: str = "") -> str:
     """One row per kernel: its number, its name, then ``cells(entry, analysis)``.
 
     A kernel without an analysis gets its failure across the columns ``cells`` would fill.
@@ -73,24 +78,24 @@ def _per_kernel(data: dict, spec: str, header: list[str], cells, caption: str) -
         else:
             rest = cells(e, a)
         rows.append([_label(e), _name(e), *rest])
-    return _longtable(spec, header, rows, caption)
+    return _longtable(spec, header, rows, caption, gap)
 
 
 # -- the blocks -----------------------------------------------------------------------------------
 
 def claims_table(data: dict) -> str:
-    rows = [[str(i), escape(c["claim"]), escape(c["where"]),
+    rows = [[str(i), prose(c["claim"]), escape(c["where"]),
              rf"\textcolor{{{VERDICT_COLOUR[c['verdict']]}}}{{\textbf{{{c['verdict']}}}}}"]
             for i, c in enumerate(data["claims"], start=1)]
-    return _longtable(r"@{}r L{10.2cm} L{3.0cm} L{2.4cm}@{}", ["", "Claim (paper)", "Where", "Verdict"], rows,
+    return _longtable(r"@{}r L{9.9cm} L{3.0cm} L{2.7cm}@{}", ["", "Claim (paper)", "Where", "Verdict"], rows,
                       "The paper's claims and the verdicts of this computation (details below).")
 
 
 def table1(data: dict) -> str:
-    return _per_kernel(data, r"@{}r L{2.4cm} L{9.4cm} L{3.2cm} l@{}",
+    return _per_kernel(data, r"@{}r L{2.4cm} L{8.0cm} L{3.4cm} l@{}",
                        ["No.", "Name", r"$W(q)$, $q = r/h$ ($h = 1$)", r"$\mathrm{d}W/\mathrm{d}q(0^+)$", "Crit.~2"],
-                       lambda e, a: [_cases(a), value(a["dwdq_at_0"]), _yes(a["criterion2"])],
-                       "Table 1 of the paper regenerated: the kernels and criterion 2, Eq.~(8).")
+                       lambda e, a: [_cases(a), value(a["dwdq_at_0"], newline=True), _yes(a["criterion2"])],
+                       "Table 1 of the paper regenerated: the kernels and criterion 2, Eq.~(8).", gap="0.3ex")
 
 
 def _sigma(s: dict) -> str:
@@ -100,7 +105,7 @@ def _sigma(s: dict) -> str:
 
 
 def normalisation(data: dict) -> str:
-    table = _per_kernel(data, r"@{}r L{2.4cm} L{2.4cm} L{2.4cm} L{4.0cm} L{4.0cm}@{}",
+    table = _per_kernel(data, r"@{}r L{2.4cm} L{2.0cm} L{2.0cm} L{4.1cm} L{4.1cm}@{}",
                         ["No.", "Name", r"$\int w\,\mathrm{d}x$", r"$\sigma_1$", r"$\sigma_2$", r"$\sigma_3$"],
                         lambda e, a: [rf"\fit{{{value(a['normalisation'])}}}",
                                       *(_sigma(a["sigma"][d]) for d in ("1", "2", "3"))],
@@ -166,10 +171,11 @@ def criteria(data: dict) -> str:
     failed = [e for e in data["kernels"] if e["criteria"] is None]
     rows += [["--", _label(e), _name(e), _failed_cell(_failure(e, "criteria", "analysis") or "not computed", 4)]
              for e in failed]
-    out = _longtable(r"@{}r r L{2.4cm} l l l l@{}",
+    out = _longtable(r"@{}r r L{2.3cm} l l l l@{}",
                      ["Rank", "No.", "Name", "$l_1$", "$l_2$ (rank)", r"worst $M - 1$ at $(u/d, \alpha)$",
                       r"worst $N$ at $(u/d, \alpha)$"], rows,
-                     r"Criteria 1 and 3: $l_1$, $l_2$ (Eqs.~11--12) and the worst $M - 1$ and $N$ on the grid.")
+                     r"Criteria 1 and 3: $l_1$, $l_2$ (Eqs.~11--12) and the worst $M - 1$ and $N$ on the grid.",
+                     colsep="4pt")
     if any(e["criteria"] and e["criteria"]["normalised_for_criteria"] for e in data["kernels"]):
         out += r"\noindent * normalised for the criteria with its exact $\sigma_1$.\par" + "\n"
     return out
@@ -213,7 +219,7 @@ def shocktube(data: dict) -> str:
                                                                "Shock at"],
                         [[escape(r["name"]), _status(r), _probes(r), m(r["shock_position"])] for r in runs],
                         r"Shock-tube runs: status, the same run at half and twice the time step (same end time), "
-                        r"and the measured shock position.")
+                        r"and the measured shock position.\label{tab:runs}")
     rows = []
     for r in runs:
         if r["status"] != "ok":
