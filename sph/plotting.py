@@ -21,7 +21,9 @@ MARKERS = ("o", "s", "^", "D", "v", "x", "+", "*")
 def figure7(results, sol, t_end: float, window=(-0.4, 0.4)):
     """A 2 x 2 figure of the four profiles of ``results`` (ShockTubeResult) with the exact solution.
 
-    Non-finite particle values (an unstable run) are left out; the x range is ``window``.
+    Only runs that reached ``t_end`` are drawn (an unstable run stopped earlier, so its state belongs to
+    another time); the others are named under the figure with the step and time they failed. The x range
+    is ``window``.
     """
     import matplotlib
 
@@ -35,10 +37,12 @@ def figure7(results, sol, t_end: float, window=(-0.4, 0.4)):
     for ax, (key, attr, label) in zip(axes.flat, PANELS, strict=True):
         ax.plot(xs, exact[key], color="black", lw=1.2, label="exact", zorder=3)
         for k, result in enumerate(results):
+            if result.status != "ok":
+                continue
             x, y = result.x, getattr(result, attr)
             keep = np.isfinite(x) & np.isfinite(y) & (x >= lo) & (x <= hi)
-            tag = result.summary["name"] + ("" if result.status == "ok" else " (unstable)")
-            ax.plot(x[keep], y[keep], MARKERS[k % len(MARKERS)], ms=3, mfc="none", lw=0, label=tag)
+            ax.plot(x[keep], y[keep], MARKERS[k % len(MARKERS)], ms=3, mfc="none", lw=0,
+                    label=result.summary["name"])
         ax.set_ylabel(label)
         ax.set_xlim(lo, hi)
         ax.grid(alpha=0.3)
@@ -46,7 +50,11 @@ def figure7(results, sol, t_end: float, window=(-0.4, 0.4)):
         ax.set_xlabel("x")
     axes[0, 0].legend(fontsize=8, loc="lower left")
     fig.suptitle(f"Shock tube at t = {t_end:g} (cf. Fig. 7 of the paper)")
-    fig.tight_layout()
+    missing = [f"{r.summary['name']} (unstable at step {r.summary['failure']['step']}, "
+               f"t = {r.summary['failure']['time']:.3g})" for r in results if r.status != "ok"]
+    fig.tight_layout(rect=(0, 0.03 if missing else 0, 1, 1))
+    if missing:
+        fig.text(0.01, 0.005, "not drawn (did not reach t_end): " + "; ".join(missing), fontsize=8)
     return fig
 
 

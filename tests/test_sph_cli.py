@@ -123,3 +123,15 @@ def test_paper_reproduces_fig7_end_to_end(tmp_path, capsys):
     assert main(["shocktube", "--paper", "--out", str(out), "--steps", "5"]) == 0
     text = capsys.readouterr().out
     assert text.splitlines()[0].split()[:3] == ["kernel", "status", "density"] and "wrote " in text
+
+
+def test_fig7_leaves_out_runs_that_did_not_reach_t_end_and_names_them():
+    from sph.plotting import figure7
+    from sph.run import run_shocktube
+
+    results = [run_shocktube("b-spline"), run_shocktube("double-b-spline")]
+    assert [r.status for r in results] == ["ok", "unstable"]
+    fig = figure7(results, results[0].solution, 0.15)
+    for ax in fig.axes:
+        assert [line.get_label() for line in ax.get_lines()] == ["exact", "B-spline"]
+    assert any("Double B-spline (unstable at step 3" in t.get_text() for t in fig.texts)
