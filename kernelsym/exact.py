@@ -49,14 +49,27 @@ def is_zero(value) -> bool:
 
 
 def tidy(value: sp.Expr) -> sp.Expr:
-    """A canonical exact form: logs expanded (so log(4) meets 2 log(2)), then factored; numeric: one Float."""
+    """A canonical exact form: logs expanded (so log(4) meets 2 log(2)), then factored; numeric: one Float.
+
+    ``exp(...)`` and ``erf(...)``-like atoms are factored as opaque symbols: SymPy would otherwise read
+    exp(-n) as E**(-n) and factor 1 - exp(-n) into cyclotomic polynomials of degree n (a truncated
+    Gaussian on [0, 1000] holds exp(-10**6)); the factoring also has SymPy's time budget.
+    """
     value = sp.sympify(value)
     if is_numeric(value) and is_finite_number(value):
         return sp.N(value, DPS)
     if value.is_Rational or is_numeric(value) or value.has(*NOT_FINITE) or not value.is_number:
         return value
     value = sp.expand_log(value, force=True)
-    return sp.factor(value) if sp.count_ops(value) < 400 else value
+    if sp.count_ops(value) >= 400:
+        return value
+    opaque = {atom: sp.Dummy() for atom in value.atoms(sp.Function) if not isinstance(atom, sp.log)}
+    try:
+        with time_limit(SYMPY_SECONDS):
+            factored = sp.factor(value.xreplace(opaque))
+    except OutOfTime:
+        return value
+    return factored.xreplace({d: atom for atom, d in opaque.items()})
 
 
 def constant_factor(expr: sp.Expr) -> tuple[sp.Expr, sp.Expr]:

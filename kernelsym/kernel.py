@@ -33,7 +33,19 @@ class Piece:
     expr: sp.Expr
 
 
+#: the range of finite support radii, in units of h (kernels reach 1-3 h; the numeric stages scale with R and 1/R)
+SUPPORT_RANGE = (sp.Rational(1, 100), sp.Integer(1000))
+
+
 def _as_support(support) -> sp.Expr:
+    value = _support_value(support)
+    lo, hi = SUPPORT_RANGE
+    if value != sp.oo and not (bool(value >= lo) and bool(value <= hi)):
+        raise KernelError(f"support R = {support} is out of range: give {lo} <= R <= {hi} (in units of h), or 'inf'")
+    return value
+
+
+def _support_value(support) -> sp.Expr:
     if isinstance(support, str):
         from kernelsym.parse import parse_support
 

@@ -131,6 +131,10 @@ def cutoff(w, support: float, name: str = "kernel") -> float:
         return support
     step, xs = 0.125, np.arange(0.0, _MAX_CUTOFF + 0.125, 0.125)
     values = np.abs(np.array([w(x) for x in xs]))
+    bad = np.flatnonzero(~np.isfinite(values))
+    if bad.size:  # e.g. cosh(q)*exp(-q**2): inf * 0 in double precision beyond q = 710
+        raise KernelError(f"{name} is not finite in double precision at q = {xs[bad[0]]:g} (w = {values[bad[0]]}): "
+                          "write it so that no factor overflows, e.g. exp(q - q**2) for exp(q)*exp(-q**2)")
     big = np.flatnonzero(values >= 1e-17 * values.max())
     if big[-1] == xs.size - 1:
         raise KernelError(f"{name} decays too slowly for a lattice sum: |w(q)| > 1e-17 max|w| at q = {_MAX_CUTOFF:g}")

@@ -17,6 +17,7 @@ from kernelsym.analysis import (
 )
 from kernelsym.catalogue import TABLE1, get
 from kernelsym.errors import KernelError
+from kernelsym.exact import tidy
 from kernelsym.kernel import Kernel
 from kernelsym.symbols import q
 
@@ -124,6 +125,22 @@ def test_numeric_fallback_when_sympy_finds_no_closed_form():
     assert data["moments"]["4"]["exact"] == "oo" and data["moments"]["4"]["value"] is None
 
 
+def test_complex_values_inside_the_support_are_refused():
+    kernel = Kernel.from_expression("acos(q)", "2")  # real on [0, 1], complex on (1, 2)
+    assert "not real" in normalisation_status(kernel, 1).reason and not normalisation_status(kernel, 3).normalisable
+    with pytest.raises(KernelError, match="not real"):
+        analyse(kernel)
+    assert analyse(Kernel.from_expression("acos(q/2)", "2")).positive.holds  # real on [0, 2]
+
+
+def test_exact_forms_factor_exponentials_as_opaque_atoms():
+    """tidy must not read exp(-1000) as E**(-1000) and factor 1 - exp(-1000) into cyclotomic polynomials."""
+    value = tidy(1 - sp.exp(-1000))
+    assert value == 1 - sp.exp(-1000) and sp.count_ops(value) < 5
+    truncated = Kernel.from_expression("q*exp(-q**2)", "1000")  # I_0 = (1 - exp(-10**6))/2
+    assert sp.sympify(str(normalisation(truncated, 1))) == 1 - sp.exp(-10**6)
+
+
 # -- moments, Eq. (3) --------------------------------------------------------------------------
 
 @pytest.mark.parametrize("kernel_id, variance, fourth", [
@@ -189,6 +206,18 @@ def test_q_spline_is_c4_and_m5_is_c3():
     assert _jumps("q-spline") == [(0, "origin", 5), (1, "interior", 5), (2, "interior", 5), (3, "edge", 5)]
     assert analyse(get("q-spline")).continuity_class == 4
     assert analyse(get("m5-quartic-spline")).continuity_class == 3
+
+
+def test_continuity_class_of_every_table_1_kernel():
+    """C^k by hand: the odd power at 0 (q^3 in B-spline, Thrice, Quartic; q^5 in Double B-spline, Q-spline), the
+    order of the zero at R ((2 - q)^3, (2 - q)^2 for Thrice, a simple zero for Quadric 2), the cusp of Quadric 1
+    and 1/X, 2 at 0; the Gaussian is smooth."""
+    classes = {k.id: analyse(k).continuity_class for k in TABLE1}
+    assert classes == {"gaussian": None, "b-spline": 2, "double-b-spline": 2, "q-spline": 4, "quadric-1": 0,
+                       "quadric-2": 0, "thrice": 1, "quartic": 2, "cosine": 2, "inverse-x-2": 0}
+    assert [n.jump_order for n in analyse(get("quadric-2")).knots] == [None, 1]
+    assert [n.jump_order for n in analyse(get("thrice")).knots] == [3, 2]
+    assert [n.jump_order for n in analyse(get("double-b-spline")).knots] == [5, 3, 3]
 
 
 def test_quadric_1_has_a_cusp_at_the_origin():
@@ -270,3 +299,41 @@ def test_exact_strings_read_back_with_sympify(kernel):
     for value in _values(data):
         if value["exact"] is not None and value["value"] is not None:
             assert abs(float(sp.sympify(value["exact"])) - value["value"]) <= 1e-15 * max(1, abs(value["value"]))
+
+
+def _exact_fields(a, dim):
+    """Every {"exact", "value"} field of ``to_json(a, dim)`` by its path, with the SymPy value it prints."""
+    fields = {("normalisation",): a.normalisations[dim].integral, ("variance",): a.variance, ("std",): a.std,
+              ("w0",): a.w0, ("dwdq_at_0",): a.dwdq_at_0}
+    fields |= {("sigma", str(d)): n.sigma for d, n in a.normalisations.items()}
+    fields |= {("moments", str(k)): m for k, m in enumerate(a.moments)}
+    return fields
+
+
+def _paths(data, path=()):
+    if isinstance(data, dict):
+        if "exact" in data and "value" in data:
+            yield path, data
+        for key, value in data.items():
+            yield from _paths(value, (*path, key))
+
+
+@pytest.mark.parametrize("kernel", catalogue.CATALOGUE, ids=lambda k: k.id)
+def test_every_exact_field_reads_back_to_the_same_sympy_value(kernel):
+    """sympify(exact) is the very SymPy value (structurally), in every field, 1-3 D; the pieces read back too."""
+    a = analyse(kernel)
+    for dim in (1, 2, 3):
+        data, expected = to_json(a, dim), _exact_fields(a, dim)
+        found = dict(_paths(data))
+        assert set(found) == set(expected)
+        for path, field in found.items():
+            if expected[path] is None:
+                assert field["exact"] is None and field["value"] is None, path
+                continue
+            back = sp.sympify(field["exact"])
+            assert back == expected[path] or _same(back, expected[path]), (path, field["exact"])
+            if field["value"] is not None:
+                assert abs(float(back) - field["value"]) <= 1e-15 * max(1.0, abs(field["value"])), path
+    for piece, text in zip(a.pieces, data["pieces"], strict=True):
+        assert sp.sympify(text["lo"]) == piece.lo and sp.sympify(text["hi"]) == piece.hi
+        assert sp.sympify(text["w"], locals={"q": q}) == piece.expr

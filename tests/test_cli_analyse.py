@@ -105,6 +105,13 @@ def test_user_kernel_from_a_file(capsys, tmp_path):
     (["analyse", "--expr", "-q", "--support", "2"], "needs '='"),
     (["analyse", "--expr", "sqrt(q - 1)", "--support", "2"], "finite and real"),
     (["analyse", "--expr", "q.__class__", "--support", "2"], "attribute"),
+    (["analyse", "--expr", "acos(q)", "--support", "2"], "not real at q = 1.0625"),
+    (["analyse", "--expr", "sqrt(1 - q)", "--support", "2"], "not real"),
+    (["analyse", "--expr", "1/(1 - q)", "--support", "2"], "diverges"),
+    (["analyse", "--expr", "1j*q", "--support", "2"], "complex"),
+    (["analyse", "--expr", "1 - q", "--support", "1e300"], "out of range"),
+    (["analyse", "--expr", "1 - q", "--support", "1e-300"], "out of range"),
+    (["analyse", "--expr", "1 - q", "--support", "sqrt(-1)"], "support"),
 ])
 def test_bad_input_is_one_line_and_exit_2(argv, fragment, capsys):
     code, out, err = run(argv, capsys)

@@ -83,3 +83,13 @@ def test_bad_input_is_one_line_error_exit_2(argv, capsys):
     code, out, err = run(argv, capsys)
     assert code == 2 and out == ""
     assert err.startswith("error: ") and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_all_in_3d_skips_the_kernel_not_normalisable_there_and_says_so(capsys):
+    code, out, _ = run(["--all", "--dim", "3", "--step", "0.25", "--json"], capsys)
+    assert code == 0
+    data = json.loads(out)
+    assert [s["kernel"] for s in data["skipped"]] == ["super-gaussian"] and "3D is 0" in data["skipped"][0]["reason"]
+    assert len(data["kernels"]) == 17 and "super-gaussian" not in {k["kernel"] for k in data["kernels"]}
+    code, out, err = run(["super-gaussian", "--dim", "3"], capsys)  # named on its own: still an error
+    assert code == 2 and err.startswith("error: ") and "3D is 0" in err

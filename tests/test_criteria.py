@@ -11,9 +11,9 @@ import pytest
 import sympy as sp
 
 from kernelsym import catalogue
-from kernelsym.analysis import sigma
+from kernelsym.analysis import analyse, sigma
 from kernelsym.codegen import numeric
-from kernelsym.criteria import criteria, deviations, grid, point_sums, sums
+from kernelsym.criteria import _q_cut, criteria, deviations, grid, point_sums, sums
 from kernelsym.errors import KernelError
 from kernelsym.kernel import Kernel
 from kernelsym.lattice import cutoff, reference_sums
@@ -63,10 +63,12 @@ def test_gaussian_equals_poisson_summation():
 
 @pytest.mark.parametrize("kernel", catalogue.TABLE1, ids=lambda k: k.id)
 def test_n_vanishes_at_half_spacing_and_is_criterion_2_at_zero(kernel):
+    """N(1/2, alpha) = 0 and N(0, alpha) = w_1'(0+)/alpha, with w_1'(0+) the exact value of the analysis (Eq. 8)."""
     nk = numeric(kernel, 1)
     _, N = sums(kernel, [0.0, 0.5], ALPHAS)
     assert np.max(np.abs(N[1])) <= 1e-14
     assert N[0] == pytest.approx(nk.dw(0.0) / ALPHAS, abs=1e-14)
+    assert N[0] == pytest.approx(float(analyse(kernel).dwdq_at_0) / ALPHAS, abs=1e-14)
 
 
 def test_n_at_zero_for_quadric_1_is_table_1_value_over_alpha():
@@ -165,3 +167,21 @@ def test_infinite_support_cutoff():
     slow = Kernel.from_expression("1/(1 + q**2)**2", "inf", name="slow tail")
     with pytest.raises(KernelError, match="decays too slowly"):
         sums(slow, [0.0], [1.0])
+
+
+@pytest.mark.parametrize(("kernel_id", "dim"), [("gaussian", 1), ("gaussian", 2), ("gaussian", 3),
+                                                ("super-gaussian", 1), ("super-gaussian", 2)])
+def test_infinite_support_leaves_out_only_terms_below_1e_17_of_the_total(kernel_id, dim):
+    """Every lattice term beyond the cutoff, |w_d(q)| / alpha^d for q >= q_c, is below 1e-17 of M on the grid."""
+    kernel = catalogue.get(kernel_id)
+    nk = numeric(kernel, dim)
+    q_c = _q_cut(nk)
+    tail = max(abs(nk.w(x)) for x in np.linspace(q_c, q_c + 20.0, 4001)) / 0.8**dim  # alpha >= 0.8
+    M = criteria(kernel, grid(0.05), dim).M
+    assert tail > 0.0 and tail < 1e-17 * np.min(np.abs(M))
+
+
+def test_overflow_in_double_precision_is_a_kernel_error():
+    overflow = Kernel.from_expression("cosh(q)*exp(-q**2)", "inf", name="overflow")  # inf * 0 beyond q = 710
+    with pytest.raises(KernelError, match="not finite in double precision"):
+        sums(overflow, [0.0], [1.0])

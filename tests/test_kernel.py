@@ -83,3 +83,11 @@ def test_kernel_file_round_trip_and_errors():
 def test_catalogue_unknown_id_suggests_close_ones():
     with pytest.raises(KernelError, match="did you mean b-spline"):
         catalogue.get("bspline")
+
+
+def test_support_range_is_bounded():
+    assert Kernel("x", "x", 1 - q / 1000, 1000).support == 1000
+    assert Kernel("x", "x", 1 - 100 * q, "0.01").support == R(1, 100)
+    for support in (1001, "1e300", 0.001, "1e-300"):
+        with pytest.raises(KernelError, match="out of range"):
+            Kernel("x", "x", 1 - q / 2, support)

@@ -99,6 +99,26 @@ def render(results, points, ranks, g, dim: int) -> str:
     return "\n".join(lines + ([""] + notes if notes else []))
 
 
+def _normalisable(kernels, args) -> tuple[list, list[tuple[str, str]]]:
+    """With --all, the catalogue kernels not normalisable in --dim D are skipped (and said so), not an error.
+
+    E.g. the super-Gaussian integrates to 0 in 3D. Kernels named one by one, or user kernels, still raise.
+    """
+    from kernelsym import catalogue
+    from kernelsym.normalisation import normalisation_status
+
+    if not args.all:
+        return kernels, []
+    kept, skipped = [], []
+    for kernel in kernels:
+        status = normalisation_status(kernel, args.dim)
+        if status.normalisable or kernel not in catalogue.CATALOGUE:
+            kept.append(kernel)
+        else:
+            skipped.append((kernel.id, status.reason))
+    return kept, skipped
+
+
 def run(args) -> int:
     from kernelsym.catalogue import TABLE1
     from kernelsym.criteria import criteria, grid, point_sums
@@ -110,7 +130,7 @@ def run(args) -> int:
     direction = None if args.direction is None else _numbers(args.direction, "--direction", args.dim,
                                                                ",".join(["1"] * args.dim))
     e = direction_vector(direction, args.dim)
-    kernels = selected_kernels(args, default=tuple(k.id for k in TABLE1))
+    kernels, skipped = _normalisable(selected_kernels(args, default=tuple(k.id for k in TABLE1)), args)
     g = grid(args.step)
     results = [criteria(k, g, args.dim, direction) for k in kernels]
     points = [point_sums(k, points_at, args.dim, direction) for k in kernels]
@@ -118,7 +138,10 @@ def run(args) -> int:
     ranks = [order.index(i) + 1 for i in range(len(results))]
     if args.json != "-":
         print(render(results, points, ranks, g, args.dim))
+        for kernel_id, reason in skipped:
+            print(f"skipped {kernel_id}: {reason}")
     data = {"grid": grid_json(g, args.dim, e),
-            "kernels": [result_json(r, p, rank) for r, p, rank in zip(results, points, ranks, strict=True)]}
+            "kernels": [result_json(r, p, rank) for r, p, rank in zip(results, points, ranks, strict=True)],
+            "skipped": [{"kernel": kernel_id, "reason": reason} for kernel_id, reason in skipped]}
     emit_json(data, args.json)
     return 0
