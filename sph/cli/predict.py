@@ -2,17 +2,14 @@
 
 from __future__ import annotations
 
-from kernelsym.cli.common import EXIT_OK, add_json_argument, add_kernel_arguments, emit_json, table
-from sph.cli.sweep import kernels_from
+from kernelsym.cli.common import table
+from sph.cli.sweep import add_study_arguments, finish_study, kernels_from
 
 HELP = "rank correlation (Spearman) of the criteria l1, l2 with the paper-scene density error, over kernels"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--kernels", metavar="A,B,C", help="catalogue ids (default: every catalogue kernel)")
-    add_kernel_arguments(parser, many=False)
-    add_json_argument(parser)
-    parser.add_argument("--out", metavar="DIR", help="write predict.json and predict.png there")
+    add_study_arguments(parser, "predict", "every catalogue kernel")
 
 
 def _rho(value) -> str:
@@ -37,15 +34,6 @@ def run(args) -> int:
     from sph.predict import predict
 
     data = predict(kernels_from(args, catalogue.ids()))
-    if args.out:
-        from pathlib import Path
+    from sph import charts
 
-        from kernelsym.cli.common import dumps, write_atomic
-        from sph import charts
-
-        write_atomic(Path(args.out) / "predict.json", dumps(data))
-        charts.predict(data, Path(args.out) / "predict.png")
-    emit_json(data, args.json)
-    if args.json != "-":
-        print(_human(data))
-    return EXIT_OK
+    return finish_study(args, data, "predict", charts.predict, _human)

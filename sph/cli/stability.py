@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from kernelsym.cli.common import EXIT_OK, add_json_argument, add_kernel_arguments, emit_json, table
-from sph.cli.sweep import kernels_from
+from kernelsym.cli.common import table
+from sph.cli.sweep import add_study_arguments, finish_study, kernels_from
 
 HELP = "largest stable Courant number per kernel on the paper's shock tube (scan 0.05-1.5, then bisection)"
 DEFAULT = ("gaussian", "b-spline", "double-b-spline", "q-spline", "quadric-1", "quadric-2", "thrice", "quartic",
@@ -11,10 +11,7 @@ DEFAULT = ("gaussian", "b-spline", "double-b-spline", "q-spline", "quadric-1", "
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--kernels", metavar="A,B,C", help="catalogue ids (default: the ten Table 1 kernels)")
-    add_kernel_arguments(parser, many=False)
-    add_json_argument(parser)
-    parser.add_argument("--out", metavar="DIR", help="write stability.json and stability.png there")
+    add_study_arguments(parser, "stability", "the ten Table 1 kernels")
 
 
 def _fmt(value) -> str:
@@ -53,15 +50,6 @@ def run(args) -> int:
     from sph.stability import stability
 
     data = stability(kernels_from(args, DEFAULT))
-    if args.out:
-        from pathlib import Path
+    from sph import charts
 
-        from kernelsym.cli.common import dumps, write_atomic
-        from sph import charts
-
-        write_atomic(Path(args.out) / "stability.json", dumps(data))
-        charts.stability(data, Path(args.out) / "stability.png")
-    emit_json(data, args.json)
-    if args.json != "-":
-        print(_human(data))
-    return EXIT_OK
+    return finish_study(args, data, "stability", charts.stability, _human)

@@ -34,6 +34,31 @@ def kernels_from(args, default) -> list:
     return kernels
 
 
+def add_study_arguments(parser, name: str, default: str) -> None:
+    """The options of a per-kernel study (``sph stability``, ``sph predict``): kernels, JSON, --out DIR."""
+    from kernelsym.cli.common import add_json_argument, add_kernel_arguments
+
+    parser.add_argument("--kernels", metavar="A,B,C", help=f"catalogue ids (default: {default})")
+    add_kernel_arguments(parser, many=False)
+    add_json_argument(parser)
+    parser.add_argument("--out", metavar="DIR", help=f"write {name}.json and {name}.png there")
+
+
+def finish_study(args, data: dict, name: str, draw, human) -> int:
+    """Write ``data`` (DIR/name.json and its chart ``draw(data, path)``), the JSON, then the readable form."""
+    from kernelsym.cli.common import EXIT_OK, dumps, emit_json, write_atomic
+
+    if args.out:
+        from pathlib import Path
+
+        write_atomic(Path(args.out) / f"{name}.json", dumps(data))
+        draw(data, Path(args.out) / f"{name}.png")
+    emit_json(data, args.json)
+    if args.json != "-":
+        print(human(data))
+    return EXIT_OK
+
+
 def add_arguments(parser) -> None:
     from sph.sweep import KERNELS, PARTICLES
 
