@@ -1,7 +1,7 @@
 """Figs. 2-6 of the paper, and maps of M - 1 and N over the (u/d, alpha) plane.
 
 With s = u/d and alpha = h/d, M(s, alpha) and N(s, alpha) are the lattice sums of Eqs. (5)-(6) and (9)-(10)
-(:func:`kernelsym.criteria.sums`, targets M = 1 and N = 0) and l1, l2 their deviations of Eqs. (11)-(12):
+(:func:`kernelsym.numeric.criteria.sums`, targets M = 1 and N = 0) and l1, l2 their deviations of Eqs. (11)-(12):
 
 * Fig. 2: M(s, alpha_2) against s in [0, 0.5];  Fig. 3: N(s, alpha_3) against s;
 * Fig. 4: M(u_4, alpha) against alpha in [0.8, 1.5];  Fig. 5: N(u_5, alpha) against alpha;
@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from kernelsym.criteria import U_RANGE, Criteria, criteria, grid, sums
 from kernelsym.errors import KernelError
 from kernelsym.kernel import Kernel
+from kernelsym.numeric.criteria import U_RANGE, Criteria, criteria, grid, sums
 
 __all__ = ["CONVENTIONS", "DEFAULT_ALPHA", "DEFAULT_U", "DESCRIPTIONS", "FigureData", "check_alpha", "check_u",
            "figure_data", "map_figure", "ordered", "paper_figures"]

@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import tomllib
 
+from kernelsym.analysis.normalise import normalised
 from kernelsym.errors import KernelError
 from kernelsym.kernel import Kernel
-from kernelsym.normalisation import normalised
 
 _KEYS = {"name", "id", "support", "w", "normalise", "references"}
 

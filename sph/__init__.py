@@ -1,9 +1,9 @@
 """sph: a 1D SPH shock-tube solver fed by kernelsym kernels.
 
-Library entry: :func:`sph.run.run_shocktube`. Pipeline: scene (:mod:`sph.scene`) ->
-per-kernel pair loops (:mod:`sph.loops`, rendered by :mod:`sph.loopgen`) or the numpy
-reference (:mod:`sph.reference`) -> leapfrog (:mod:`sph.integrate`) -> norms against the
-exact Riemann solution (:mod:`sph.norms`, :mod:`sph.riemann`).
+Library entry: :func:`sph.run.run_shocktube`. Pipeline: scene (:mod:`sph.scenes.shocktube`) ->
+per-kernel pair loops (:mod:`sph.solver.loops`, rendered by :mod:`sph.solver.loopgen`) or the numpy
+reference (:mod:`sph.solver.reference`) -> leapfrog (:mod:`sph.solver.integrate`) -> norms against the
+exact Riemann solution (:mod:`sph.exact.norms`, :mod:`sph.exact.riemann`).
 """
 
 import os

@@ -1,6 +1,6 @@
 """Charts of the sweep, the stability scan and the criteria-vs-dynamics ranking (PNG files).
 
-The only module of :mod:`sph.sweep`, :mod:`sph.stability` and :mod:`sph.predict` that touches
+The only module of :mod:`sph.studies.sweep`, :mod:`sph.studies.stability` and :mod:`sph.studies.predict` that touches
 matplotlib or files: each function draws one chart from the plain data those modules return
 and writes it to ``path``. The object API (``matplotlib.figure.Figure``, Agg canvas) is used,
 never pyplot, so no global state and no display are involved.

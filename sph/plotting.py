@@ -1,6 +1,6 @@
 """Fig. 7 of the paper: density, pressure, velocity and internal energy at t = 0.15.
 
-Each kernel's particles are drawn over the exact Riemann solution (:mod:`sph.riemann`).
+Each kernel's particles are drawn over the exact Riemann solution (:mod:`sph.exact.riemann`).
 Only this module (and the CLI) touches matplotlib; figures are saved without timestamps so
 the same run gives the same file.
 """
@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sph.riemann import sample_profile
+from sph.exact.riemann import sample_profile
 
 PANELS = (("density", "rho", "density"), ("pressure", "p", "pressure"), ("velocity", "v", "velocity"),
           ("energy", "e", "internal energy"))

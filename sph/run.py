@@ -15,17 +15,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kernelsym.errors import KernelError
-from sph import norms, scene
-from sph.backends import BACKENDS, Physics, make
-from sph.integrate import integrate
-from sph.truncation import cut_radius, lost_mass
+from sph.exact import norms
+from sph.scenes import shocktube as scene
+from sph.solver.backends import BACKENDS, Physics, make
+from sph.solver.integrate import integrate
+from sph.solver.truncation import cut_radius, lost_mass
 
 SMALL = 2048  # below this many particles (two blocks of the pair loops) one thread is faster
 
 
 @dataclass
 class ShockTubeResult:
-    """Diagnostics of one run (``to_json``), the exact solution (:class:`sph.riemann.RiemannSolution`)
+    """Diagnostics of one run (``to_json``), the exact solution (:class:`sph.exact.riemann.RiemannSolution`)
     and the real particles' final state, in their initial order (x, rho, v, p, e)."""
 
     summary: dict
@@ -93,7 +94,7 @@ def run_shocktube(kernel, *, particles: int = 400, h: float | None = None, dt: f
     kernel : Kernel or str
         The kernel, or a catalogue id.
     particles : int
-        N, a positive multiple of 5; the scene is scaled by 400/N (see :mod:`sph.scene`).
+        N, a positive multiple of 5; the scene is scaled by 400/N (see :mod:`sph.scenes.shocktube`).
     h, dt : float, optional
         Smoothing length and time step; default the paper's (0.015, 0.003) times 400/N.
     steps : int, optional
@@ -101,7 +102,7 @@ def run_shocktube(kernel, *, particles: int = 400, h: float | None = None, dt: f
     visc_alpha, visc_beta : float
         Monaghan's viscosity coefficients a, b (Pi_ij).
     boundary : {"ghost", "none"}, placement : {"cell", "edge"}
-        End treatment and particle placement (see :mod:`sph.scene`).
+        End treatment and particle placement (see :mod:`sph.scenes.shocktube`).
     backend : {"numba", "reference"}
     cutoff : float, optional
         Truncation radius (units of h) for infinite-support kernels (default 3).
@@ -110,7 +111,7 @@ def run_shocktube(kernel, *, particles: int = 400, h: float | None = None, dt: f
     threads : int, optional
         numba threads (default: 1 below 2048 particles, else all).
     """
-    from kernelsym.codegen import numeric
+    from kernelsym.numeric.codegen import numeric
 
     kernel = _kernel(kernel)
     params = scene.scaled({"particles": particles, "h": h, "dt": dt, "boundary": boundary,

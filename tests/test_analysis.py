@@ -15,9 +15,9 @@ from kernelsym.analysis import (
     sigma,
     to_json,
 )
+from kernelsym.analysis.exact import tidy
 from kernelsym.catalogue import TABLE1, get
 from kernelsym.errors import KernelError
-from kernelsym.exact import tidy
 from kernelsym.kernel import Kernel
 from kernelsym.symbols import q
 

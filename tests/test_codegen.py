@@ -19,11 +19,12 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from kernelsym import catalogue, codegen
+from kernelsym import catalogue
 from kernelsym.analysis import sigma
-from kernelsym.codegen import generate_source, numeric
 from kernelsym.errors import KernelError
 from kernelsym.kernel import Kernel
+from kernelsym.numeric import codegen
+from kernelsym.numeric.codegen import generate_source, numeric
 from kernelsym.symbols import q
 
 TRANSCENDENTAL = {"gaussian", "cosine", "super-gaussian"}
@@ -164,7 +165,7 @@ def test_generation_is_deterministic_across_processes():
     first = [generate_source(catalogue.get(i), 1) for i in ids]
     numeric.cache_clear()
     assert [generate_source(catalogue.get(i), 1) for i in ids] == first
-    code = ("import sys; from kernelsym import catalogue; from kernelsym.codegen import generate_source; "
+    code = ("import sys; from kernelsym import catalogue; from kernelsym.numeric.codegen import generate_source; "
             f"sys.stdout.write('\\x00'.join(generate_source(catalogue.get(i), 1) for i in {ids!r}))")
     root = str(Path(codegen.__file__).resolve().parents[1])
     env = {**os.environ, "PYTHONHASHSEED": "12345", "PYTHONPATH": root}

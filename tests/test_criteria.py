@@ -12,11 +12,11 @@ import sympy as sp
 
 from kernelsym import catalogue
 from kernelsym.analysis import analyse, sigma
-from kernelsym.codegen import numeric
-from kernelsym.criteria import _q_cut, criteria, deviations, grid, point_sums, sums
 from kernelsym.errors import KernelError
 from kernelsym.kernel import Kernel
-from kernelsym.lattice import cutoff, reference_sums
+from kernelsym.numeric.codegen import numeric
+from kernelsym.numeric.criteria import _q_cut, criteria, deviations, grid, point_sums, sums
+from kernelsym.numeric.lattice import cutoff, reference_sums
 from kernelsym.symbols import q
 
 S = np.linspace(0.0, 1.0, 41)

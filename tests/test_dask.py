@@ -7,7 +7,7 @@ import sys
 import pytest
 
 from kernelsym.errors import KernelError
-from sph import pool, sweep
+from sph.studies import pool, sweep
 
 
 def test_sweep_on_a_local_dask_cluster_matches_in_process():

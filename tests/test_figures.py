@@ -7,10 +7,10 @@ import pytest
 
 from kernelsym import catalogue
 from kernelsym.cli.common import dispatch
-from kernelsym.criteria import criteria, grid, sums
 from kernelsym.errors import KernelError
 from kernelsym.figures import DEFAULT_U, figure_data, map_figure, ordered, paper_figures
 from kernelsym.kernel import Kernel
+from kernelsym.numeric.criteria import criteria, grid, sums
 
 STEP = 0.05  # 11 x 15 grid points: fast
 PAIR = [catalogue.get("quadric-2"), catalogue.get("b-spline")]  # given out of the paper's order on purpose

@@ -1,4 +1,4 @@
-"""Fourier transforms of the kernels (kernelsym.fourier) against exact closed forms.
+"""Fourier transforms of the kernels (kernelsym.analysis.fourier) against exact closed forms.
 
 References are computed independently of the module: SymPy integrates each polynomial
 piece times cos / sin exactly and mpmath evaluates the closed form at 50 digits (2D:
@@ -17,8 +17,8 @@ import sympy as sp
 
 from kernelsym import catalogue
 from kernelsym.analysis import normalisation
+from kernelsym.analysis.fourier import TOL, fourier_sign, j0, scan_range, transform
 from kernelsym.errors import KernelError
-from kernelsym.fourier import TOL, fourier_sign, j0, scan_range, transform
 from kernelsym.symbols import q
 
 K = sp.Symbol("k", positive=True)

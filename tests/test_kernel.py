@@ -6,8 +6,8 @@ import pytest
 import sympy as sp
 
 from kernelsym import Kernel, KernelError, catalogue, q
+from kernelsym.analysis.normalise import normalised
 from kernelsym.kernelfile import loads
-from kernelsym.normalisation import normalised
 
 R = sp.Rational
 

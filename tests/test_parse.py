@@ -319,7 +319,14 @@ def test_sentinel_catches_sympify_of_text():
     assert calls
 
 
-@pytest.mark.parametrize("module", ["parse", "astbuild", "whitelist", "parselimits", "timelimit"])
+def test_the_parser_package_is_the_modules_checked_below():
+    assert sorted(p.name for p in Path(parse.__file__).parent.glob("*.py")) == sorted(f"{m}.py" for m in PARSER_MODULES)
+
+
+PARSER_MODULES = ["__init__", "astbuild", "whitelist", "limits", "timelimit"]
+
+
+@pytest.mark.parametrize("module", PARSER_MODULES)
 def test_parser_source_never_calls_eval_or_sympify(module):
     tree = ast.parse((Path(parse.__file__).parent / f"{module}.py").read_text())
     names = {node.id for node in ast.walk(tree) if isinstance(node, ast.Name)}

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from kernelsym.errors import KernelError
-from sph.predict import correlate, predict, ranks, spearman
+from sph.studies.predict import correlate, predict, ranks, spearman
 
 
 def test_ranks_average_ties():

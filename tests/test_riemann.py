@@ -1,9 +1,9 @@
-"""Tests for the exact Riemann solver in :mod:`sph.riemann` (Toro ch. 4)."""
+"""Tests for the exact Riemann solver in :mod:`sph.exact.riemann` (Toro ch. 4)."""
 
 import numpy as np
 import pytest
 
-from sph.riemann import (
+from sph.exact.riemann import (
     ConvergenceError,
     State,
     VacuumError,

@@ -54,8 +54,9 @@ def test_parallel_backend_starts_the_thread_pool_itself():
 
     code = """
 from kernelsym import catalogue
-from kernelsym.codegen import numeric
-from sph import backends, scene
+from kernelsym.numeric.codegen import numeric
+from sph.solver import backends
+from sph.scenes import shocktube as scene
 params = scene.scaled({})
 p = scene.init_particles(params, 2.0)
 physics = backends.Physics(params["h"], 2 * params["h"], 1.4, 1.0, 1.0)

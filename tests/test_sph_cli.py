@@ -4,9 +4,9 @@ import json
 
 import pytest
 
-from sph import bench
 from sph.cli import COMMANDS, main
 from sph.cli.shocktube import _csv, paper_table
+from sph.studies import bench
 
 
 def test_commands_registered():

@@ -1,12 +1,12 @@
-"""The per-step stability checks of sph.integrate on made-up arrays, and the ghost-crossing check in a real run."""
+"""The per-step stability checks of sph.solver.integrate: made-up arrays; the ghost-crossing check in a run."""
 
 import math
 
 import numpy as np
 import pytest
 
-from sph.integrate import REASONS, check_parallel, check_serial, crossed
 from sph.run import run_shocktube
+from sph.solver.integrate import REASONS, check_parallel, check_serial, crossed
 
 
 def _state(n=12):

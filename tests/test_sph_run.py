@@ -11,13 +11,13 @@ import pytest
 
 from kernelsym import catalogue
 from kernelsym.cli.common import dumps
-from kernelsym.codegen import numeric
 from kernelsym.errors import KernelError
 from kernelsym.kernel import Kernel
-from sph import norms
-from sph.riemann import sample_profile
+from kernelsym.numeric.codegen import numeric
+from sph.exact import norms
+from sph.exact.riemann import sample_profile
 from sph.run import run_shocktube
-from sph.truncation import cut_radius, lost_mass
+from sph.solver.truncation import cut_radius, lost_mass
 
 PINNED = ["kernel", "particles", "h", "dt", "steps", "t_end", "courant", "status", "failure", "errors",
           "shock_position", "exact", "conservation", "timing"]

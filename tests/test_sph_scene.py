@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from kernelsym.errors import KernelError
-from sph import neighbours, scene
+from sph.scenes import shocktube as scene
+from sph.solver import neighbours
 
 
 def test_paper_scene_as_printed():

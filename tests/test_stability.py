@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from sph import stability
 from sph.run import run_shocktube
+from sph.studies import stability
 
 
 def test_time_step_of_a_courant_number():

@@ -8,8 +8,8 @@ import math
 import pytest
 
 from kernelsym.errors import KernelError
-from sph import pool, sweep
-from sph.sweep import Task
+from sph.studies import pool, sweep
+from sph.studies.sweep import Task
 
 
 def _row(kernel, n, wall, l1, status="ok"):
@@ -139,7 +139,7 @@ def test_cli_sweep_bad_input_is_one_line_exit_2(argv, message, capsys):
 
 
 def test_target_picks_the_cheapest_run_meeting_the_error():
-    from sph import target
+    from sph.studies import target
 
     runs = [_row("a", 400, 1.0, 0.010), _row("a", 800, 2.0, 0.005), _row("b", 400, 0.8, 0.012),
             _row("b", 800, 1.5, 0.006), _row("c", 400, 0.1, None, status="unstable")]
@@ -155,7 +155,7 @@ def test_target_picks_the_cheapest_run_meeting_the_error():
 
 
 def test_target_reads_a_saved_sweep_and_rejects_other_json():
-    from sph import target
+    from sph.studies import target
 
     runs = [_row("a", 400, 1.0, 0.010)]
     assert target.loads(json.dumps({"runs": runs}))[0]["kernel"] == "a"

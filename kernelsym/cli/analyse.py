@@ -1,7 +1,7 @@
 """``kernelsym analyse``: the exact analysis of kernels (normalisation, moments, Eq. 3 and 8, smoothness, sign).
 
 The work is :func:`kernelsym.analysis.analyse`; this module only selects kernels, adds the
-Fourier sign (:func:`kernelsym.fourier.fourier_sign`) and prints a table or JSON.
+Fourier sign (:func:`kernelsym.analysis.fourier.fourier_sign`) and prints a table or JSON.
 """
 
 from __future__ import annotations
@@ -19,12 +19,12 @@ def add_arguments(parser) -> None:
 
 
 def _fourier(kernel) -> dict:
-    """{"1": ..., "2": ..., "3": ...} from kernelsym.fourier.fourier_sign; {"error": ...} in a dimension where it fails.
+    """{"1": ..., "2": ..., "3": ...} from fourier_sign; {"error": ...} in a dimension where it fails.
 
     The transform raises KernelError where it is not defined (e.g. the super-Gaussian's 3D transform is 0 at k = 0).
     """
+    from kernelsym.analysis.fourier import fourier_sign
     from kernelsym.errors import KernelError
-    from kernelsym.fourier import fourier_sign
 
     result = {}
     for dim in (1, 2, 3):

@@ -13,7 +13,7 @@ def add_arguments(parser) -> None:
 
 
 def render(data: dict) -> str:
-    """A short readable summary of :func:`kernelsym.bench.run`."""
+    """A short readable summary of :func:`kernelsym.numeric.bench.run`."""
     lines = ["generated vs hand-written numba kernel, time per evaluation (median):"]
     for kernel_id, v in data["per_kernel"].items():
         lines.append(f"  {kernel_id:10s} generated {v['generated_ns']:.2f} ns, "
@@ -37,8 +37,8 @@ def render(data: dict) -> str:
 
 
 def run(args) -> int:
-    from kernelsym import bench
     from kernelsym.errors import KernelError
+    from kernelsym.numeric import bench
 
     if args.repeats < 1:
         raise KernelError(f"--repeats must be at least 1, got {args.repeats}")

@@ -74,9 +74,9 @@ def add_kernel_arguments(parser: argparse.ArgumentParser, many: bool = True) -> 
 
 def user_kernels(args) -> list:
     """The kernels given by --expr/--support and --file."""
+    from kernelsym.analysis.normalise import normalised
     from kernelsym.kernel import Kernel
     from kernelsym.kernelfile import loads
-    from kernelsym.normalisation import normalised
 
     kernels = []
     if args.expr is not None:

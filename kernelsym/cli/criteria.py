@@ -64,7 +64,7 @@ def result_json(res, points, rank: int) -> dict:
 
 
 def grid_json(g, dim: int, direction) -> dict:
-    from kernelsym.criteria import ALPHA_RANGE, U_RANGE
+    from kernelsym.numeric.criteria import ALPHA_RANGE, U_RANGE
 
     data = {"step": g.step, "m": g.m, "n": g.n, "dim": dim, "u_range": list(U_RANGE),
             "alpha_range": list(ALPHA_RANGE), "uniform": g.uniform}
@@ -105,7 +105,7 @@ def _normalisable(kernels, args) -> tuple[list, list[tuple[str, str]]]:
     E.g. the super-Gaussian integrates to 0 in 3D. Kernels named one by one, or user kernels, still raise.
     """
     from kernelsym import catalogue
-    from kernelsym.normalisation import normalisation_status
+    from kernelsym.analysis.normalise import normalisation_status
 
     if not args.all:
         return kernels, []
@@ -121,8 +121,8 @@ def _normalisable(kernels, args) -> tuple[list, list[tuple[str, str]]]:
 
 def run(args) -> int:
     from kernelsym.catalogue import TABLE1
-    from kernelsym.criteria import criteria, grid, point_sums
-    from kernelsym.lattice import direction_vector
+    from kernelsym.numeric.criteria import criteria, grid, point_sums
+    from kernelsym.numeric.lattice import direction_vector
 
     points_at = [parse_at(t) for t in args.at]
     if args.direction is not None and args.dim == 1:

@@ -72,8 +72,8 @@ def render(files: dict, fixed: dict) -> str:
 
 def run(args) -> int:
     from kernelsym.catalogue import TABLE1
-    from kernelsym.criteria import grid
     from kernelsym.figures import DEFAULT_ALPHA, check_alpha, ordered, paper_figures
+    from kernelsym.numeric.criteria import grid
 
     alpha = check_alpha(DEFAULT_ALPHA if args.alpha is None else args.alpha)
     u = parse_u(args.u)

@@ -229,7 +229,7 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
         ``progress(line)`` for stage-by-stage progress (None: silent); ``warn(line)`` for failures
         (default: stderr).
     """
-    from kernelsym.criteria import grid
+    from kernelsym.numeric.criteria import grid
     from kernelsym.outfiles import dumps, write_atomic
     from kernelsym.report import pdf as P
     from kernelsym.report import render as R

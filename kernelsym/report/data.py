@@ -51,7 +51,7 @@ def analysis_section(kernel) -> dict:
     """Exact analysis in 1D (Eqs. 1, 3, 8: normalisation, sigma_1..3, moments, dW/dq(0)) and the Fourier sign."""
     from kernelsym.analysis import analyse, to_json
     from kernelsym.errors import KernelError
-    from kernelsym.fourier import fourier_sign
+    from kernelsym.analysis.fourier import fourier_sign
 
     analysis = to_json(analyse(kernel), 1)
     fourier = {}
@@ -66,7 +66,7 @@ def analysis_section(kernel) -> dict:
 
 def grid_section(g) -> dict:
     """The criteria grid: u/d in [0, 0.5], alpha in [0.8, 1.5], spacing delta (Eqs. 11-12)."""
-    from kernelsym.criteria import ALPHA_RANGE, U_RANGE
+    from kernelsym.numeric.criteria import ALPHA_RANGE, U_RANGE
 
     return {"step": g.step, "m": g.m, "n": g.n, "u_range": list(U_RANGE), "alpha_range": list(ALPHA_RANGE),
             "uniform": g.uniform, "u": [float(x) for x in g.s], "alpha": [float(a) for a in g.alpha]}
@@ -90,9 +90,9 @@ def criteria_section(kernel, g) -> dict:
     alpha of the grid); ``N_half`` is |N(u = d/2, alpha)|; ``spread`` is max over u of the range over
     alpha of M (resp. N), the sensitivity to the smoothing length of Figs. 4-5.
     """
-    from kernelsym.codegen import numeric
-    from kernelsym.criteria import criteria
-    from kernelsym.lattice import cutoff
+    from kernelsym.numeric.codegen import numeric
+    from kernelsym.numeric.criteria import criteria
+    from kernelsym.numeric.lattice import cutoff
 
     c = criteria(kernel, g)
     nk = numeric(kernel, 1)
@@ -159,7 +159,8 @@ def shock_task(task: tuple) -> object:
 
 def exact_solution(particles: int):
     """(params, exact Riemann solution, t_end) of the paper's scene scaled to ``particles``."""
-    from sph import norms, scene
+    from sph.exact import norms
+    from sph.scenes import shocktube as scene
 
     params = scene.scaled({"particles": particles})
     left, right = scene.initial_states(params)
@@ -183,14 +184,14 @@ def _signed(x, fields, exact, inside) -> dict:
 
 
 def run_entry(kernel, result, probes=()) -> dict:
-    """One run as data: status, failure, error norms (sph.norms), relative L1, signed errors near the shock,
+    """One run as data: status, failure, error norms (sph.exact.norms), relative L1, signed errors near the shock,
     and the ``probes`` (the same run at other time steps: status and failure).
 
     ``relative_L1[f]`` = L1(f) / mean |f_exact| over the norm window. ``near_shock`` holds the mean
     signed error (SPH - exact) of density and pressure ``ahead`` of the exact shock (x_s < x <= x_s + 3h)
     and on the ``plateau`` behind it (x_c + 3h <= x <= x_s - 3h, x_c the contact).
     """
-    from sph.riemann import sample_profile
+    from sph.exact.riemann import sample_profile
 
     summary = result.to_json()
     summary.pop("timing", None)  # wall-clock times go to the report's "timing" only (not deterministic)
@@ -268,8 +269,8 @@ def conventions(entries: list[dict], grid: dict | None, shocktube: dict | None, 
             f"{p['particles']} particles (4/5 on [{p['x_min']:g}, 0], 1/5 on [0, {p['x_max']:g}]), equal masses "
             f"{p['mass']:g}, h = {p['h']:g} fixed, dt = {p['dt']:g}, {p.get('steps', '?')} steps to t = "
             f"{p['t_end']:g}; gamma = {p['gamma']:g}. Particle placement '{p['placement']}' and boundary "
-            f"'{p['boundary']}' (sph.scene: cell centres so the interface is at x = 0; fixed ghost layers continue "
-            "the initial lattice beyond each end); kick-drift-kick leapfrog (sph.integrate); Monaghan's artificial "
+            f"'{p['boundary']}' (sph.scenes.shocktube: cell centres so the interface is at x = 0; fixed ghost layers continue "
+            "the initial lattice beyond each end); kick-drift-kick leapfrog (sph.solver.integrate); Monaghan's artificial "
             f"viscosity with a = {p.get('visc_alpha', '?')}, b = {p.get('visc_beta', '?')}; error norms over "
             f"{p.get('window', '?')} against the exact Riemann solution; runs single-threaded (deterministic).")})
     return out

@@ -35,7 +35,7 @@ def text(data: dict) -> str:
 
 def run(args) -> int:
     """Measure and print (or write JSON)."""
-    from sph.bench import measure
+    from sph.studies.bench import measure
 
     for name in ("max_particles", "steps", "repeats"):
         value = getattr(args, name)

@@ -31,7 +31,7 @@ def _human(data: dict) -> str:
 
 def run(args) -> int:
     from kernelsym import catalogue
-    from sph.predict import predict
+    from sph.studies.predict import predict
 
     data = predict(kernels_from(args, catalogue.ids()))
     from sph import charts

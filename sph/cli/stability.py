@@ -47,7 +47,7 @@ def _human(data: dict) -> str:
 
 
 def run(args) -> int:
-    from sph.stability import stability
+    from sph.studies.stability import stability
 
     data = stability(kernels_from(args, DEFAULT))
     from sph import charts

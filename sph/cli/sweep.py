@@ -60,7 +60,7 @@ def finish_study(args, data: dict, name: str, draw, human) -> int:
 
 
 def add_arguments(parser) -> None:
-    from sph.sweep import KERNELS, PARTICLES
+    from sph.studies.sweep import KERNELS, PARTICLES
 
     parser.add_argument("--kernels", metavar="A,B,C", help=f"catalogue ids (default {','.join(KERNELS)})")
     add_kernel_arguments(parser, many=False)
@@ -108,7 +108,7 @@ def write_outputs(data: dict, out: str) -> None:
 
     from kernelsym.cli.common import dumps, write_atomic
     from sph import charts
-    from sph.sweep import to_csv
+    from sph.studies.sweep import to_csv
 
     out = Path(out)
     write_atomic(out / "sweep.json", dumps(data))
@@ -118,8 +118,8 @@ def write_outputs(data: dict, out: str) -> None:
 
 
 def run(args) -> int:
-    from sph.scene import scaled
-    from sph.sweep import KERNELS, plan, sweep
+    from sph.scenes.shocktube import scaled
+    from sph.studies.sweep import KERNELS, plan, sweep
 
     kernels = kernels_from(args, KERNELS)
     if args.workers is not None and args.workers < 1:
@@ -148,7 +148,7 @@ def target_choice(args) -> dict | None:
     """
     from pathlib import Path
 
-    from sph import target
+    from sph.studies import target
 
     if args.target_error is None:
         if args.sweep:
@@ -168,7 +168,7 @@ def target_choice(args) -> dict | None:
             raise KernelError(f"cannot read the sweep {args.sweep!r}: {reason}") from None
         runs = target.loads(text, args.sweep)
     else:
-        from sph.sweep import KERNELS, PARTICLES
+        from sph.studies.sweep import KERNELS, PARTICLES
 
         runs = target.measure(on_result=progress(len(KERNELS) * len(PARTICLES), quiet=False))
     choice = target.choose(runs, error)

@@ -1,0 +1,94 @@
+"""Exact values: when a value is numeric, zero or finite, its canonical form, and SymPy's time budget.
+
+The analysis is exact until proven impossible. Where SymPy gives no closed form (or needs more than
+:data:`SYMPY_SECONDS`), a value is computed by mpmath at :data:`DPS` digits and held as a
+``sympy.Float``: a value is *numeric* exactly when it contains a ``Float`` (:func:`is_numeric`; the
+parser makes every decimal literal exact, so exact input never yields one otherwise).
+"""
+
+from __future__ import annotations
+
+import mpmath
+import sympy as sp
+
+from kernelsym.parse.timelimit import OutOfTime, time_limit  # re-exported: the analysis modules import them from here
+from kernelsym.symbols import q
+
+#: digits of the mpmath fallback (quadrature and sign grids)
+DPS = 30
+#: wall-clock budget of one SymPy integration or equation solve before the numeric fallback
+SYMPY_SECONDS = 5.0
+
+NOT_FINITE = (sp.oo, sp.S.NegativeInfinity, sp.zoo, sp.nan)
+
+
+def is_numeric(value) -> bool:
+    """True when ``value`` came from the mpmath fallback (it holds a ``sympy.Float``)."""
+    return isinstance(value, sp.Basic) and value.has(sp.Float)
+
+
+def is_finite_number(value) -> bool:
+    """True for a finite real constant (no infinity, NaN or unevaluated ``Integral``)."""
+    value = sp.sympify(value)
+    return bool(value.is_number) and not value.has(sp.Integral, *NOT_FINITE) and value.is_real is not False
+
+
+def is_zero(value) -> bool:
+    """Decide ``value == 0``: structurally, by SymPy's ``is_zero``, else at 50 digits (below 1e-45).
+
+    Numeric values (30-digit ``Float``) count as zero below 1e-25.
+    """
+    value = sp.sympify(value)
+    if is_numeric(value):
+        return bool(abs(value) < sp.Float("1e-25"))
+    if value == 0 or value.is_zero:
+        return True
+    if value.is_zero is False or not is_finite_number(value):
+        return False
+    return bool(abs(sp.N(value, 50)) < sp.Float("1e-45"))
+
+
+def tidy(value: sp.Expr) -> sp.Expr:
+    """A canonical exact form: logs expanded (so log(4) meets 2 log(2)), then factored; numeric: one Float.
+
+    ``exp(...)`` and ``erf(...)``-like atoms are factored as opaque symbols: SymPy would otherwise read
+    exp(-n) as E**(-n) and factor 1 - exp(-n) into cyclotomic polynomials of degree n (a truncated
+    Gaussian on [0, 1000] holds exp(-10**6)); the factoring also has SymPy's time budget.
+    """
+    value = sp.sympify(value)
+    if is_numeric(value) and is_finite_number(value):
+        return sp.N(value, DPS)
+    if value.is_Rational or is_numeric(value) or value.has(*NOT_FINITE) or not value.is_number:
+        return value
+    value = sp.expand_log(value, force=True)
+    if sp.count_ops(value) >= 400:
+        return value
+    opaque = {atom: sp.Dummy() for atom in value.atoms(sp.Function) if not isinstance(atom, sp.log)}
+    try:
+        with time_limit(SYMPY_SECONDS):
+            factored = sp.factor(value.xreplace(opaque))
+    except OutOfTime:
+        return value
+    return factored.xreplace({d: atom for atom, d in opaque.items()})
+
+
+def constant_factor(expr: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+    """``expr = c * f`` with c free of q (c = 1 unless expr is a product)."""
+    return expr.as_independent(q, as_Mul=True) if expr.is_Mul else (sp.Integer(1), expr)
+
+
+def mpf(value: sp.Expr):
+    """A SymPy constant (or oo) as an mpmath number at the working precision."""
+    return mpmath.inf if value == sp.oo else mpmath.mpf(sp.N(value, DPS + 5))
+
+
+def value_at(expr: sp.Expr, point: sp.Expr, side: str = "+") -> sp.Expr:
+    """``expr`` at ``q = point``; the one-sided limit from ``side`` where substitution fails."""
+    value = expr.subs(q, point)
+    if is_finite_number(value):
+        return value
+    try:
+        with time_limit(SYMPY_SECONDS):
+            return sp.limit(expr, q, point, side)
+    except (OutOfTime, NotImplementedError, ValueError):
+        return sp.nan

@@ -1,0 +1,117 @@
+"""Smoothness of the even extension w(|x|): derivatives per piece and the first one that jumps at each knot.
+
+A knot is the origin, an interior breakpoint or (compact kernels) the support edge R. At a knot
+between pieces the first order n whose one-sided derivatives differ is the jump order; at the edge,
+the first derivative non-zero from the left (w = 0 beyond R). At the origin d^n/dx^n w(|x|) flips
+sign across x = 0 for odd n, so an odd derivative non-zero at 0+ is a cusp (n = 1: dW/dq(0+) != 0,
+criterion 2, Eq. (8), fails) and an even one jumps only when infinite. The continuity class C^k of
+w(|x|) is the least jump order minus 1 (:func:`continuity_class`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+
+import sympy as sp
+
+from kernelsym.analysis.exact import constant_factor, is_finite_number, is_zero, value_at
+from kernelsym.kernel import Kernel
+from kernelsym.symbols import q
+
+#: highest derivative order checked for jumps at knots
+MAX_ORDER = 8
+
+
+@cache
+def _derivative(expr: sp.Expr, order: int) -> sp.Expr:
+    """d^order expr / dq^order in a form that stays small.
+
+    Polynomials by ``Poly``; a rational function c P/B by the quotient rule on polynomials,
+    d/dq (P / B^m) = (P' B - m P B') / B^(m+1) (never cancelled: ``cancel`` is slow);
+    otherwise ``diff`` of the previous order, expanded when a polynomial in exp(...).
+    """
+    if order == 0:
+        return expr
+    if expr.is_polynomial(q):
+        return sp.Poly(expr, q).diff((q, order)).as_expr()
+    if expr.is_rational_function(q):
+        coeff, f = constant_factor(expr)
+        top, bottom = (sp.Poly(part, q) for part in sp.fraction(sp.together(f)))
+        for m in range(1, order + 1):
+            top = top.diff(q) * bottom - m * top * bottom.diff(q)
+        return coeff * top.as_expr() / bottom.as_expr() ** (order + 1)
+    derivative = sp.diff(_derivative(expr, order - 1), q)
+    if derivative.has(sp.exp) and derivative.is_polynomial(*derivative.atoms(sp.exp)):
+        return sp.expand(derivative)
+    return derivative
+
+
+@cache
+def derivatives(kernel: Kernel, order: int) -> tuple[sp.Expr, ...]:
+    """d^order w / dq^order on each piece (of the shape w, unscaled), for the smoothness checks."""
+    return tuple(_derivative(p.expr, order) for p in kernel.pieces)
+
+
+@dataclass(frozen=True)
+class Knot:
+    """A point where the smoothness of the even extension w(|x|) is checked.
+
+    Attributes
+    ----------
+    q : sympy.Expr
+        Where (0, an interior breakpoint, or the support radius R).
+    kind : str
+        ``"origin"``, ``"interior"`` or ``"edge"``.
+    jump_order : int or None
+        Order of the first derivative that jumps there (0 = w itself), None when none up to
+        :data:`MAX_ORDER`. At the origin: the first odd derivative non-zero at 0+
+        (d^n/dx^n w(|x|) flips sign across x = 0), or the first one infinite there. At the
+        edge: the first derivative non-zero from the left, since w = 0 beyond R.
+    """
+
+    q: sp.Expr
+    kind: str
+    jump_order: int | None
+
+
+def _side(kernel: Kernel, order: int, index: int | None, point: sp.Expr, direction: str) -> sp.Expr:
+    """d^order w / dq^order of piece ``index`` at ``point`` (0 for index None: beyond R, or the mirror at 0)."""
+    if index is None:
+        return sp.Integer(0)
+    return value_at(derivatives(kernel, order)[index], point, direction)
+
+
+def _first_jump(kernel: Kernel, point: sp.Expr, left: int | None, right: int | None) -> int | None:
+    """The first order n <= MAX_ORDER whose derivative differs between pieces ``left`` and ``right`` at ``point``.
+
+    ``left = None`` is the origin: d^n/dx^n w(|x|) flips sign across x = 0 for odd n, so there an odd
+    derivative jumps unless it is 0, and an even one only when it is infinite.
+    """
+    for n in range(MAX_ORDER + 1):
+        right_value = _side(kernel, n, right, point, "+")
+        if left is None and n % 2 == 0:
+            jump = sp.Integer(0) if is_finite_number(right_value) else sp.oo
+        else:
+            jump = _side(kernel, n, left, point, "-") - right_value
+        if not is_finite_number(jump) or not is_zero(jump):
+            return n
+    return None
+
+
+@cache
+def continuity(kernel: Kernel) -> tuple[Knot, ...]:
+    """The origin, every interior knot and (compact kernels) the support edge, with their jump orders."""
+    knots = [Knot(sp.Integer(0), "origin", _first_jump(kernel, sp.Integer(0), None, 0))]
+    for i, piece in enumerate(kernel.pieces[1:], start=1):
+        knots.append(Knot(piece.lo, "interior", _first_jump(kernel, piece.lo, i - 1, i)))
+    if kernel.compact:
+        last = len(kernel.pieces) - 1
+        knots.append(Knot(kernel.support, "edge", _first_jump(kernel, kernel.support, last, None)))
+    return tuple(knots)
+
+
+def continuity_class(knots: tuple[Knot, ...]) -> int | None:
+    """k of C^k: min over knots of the jump order, minus 1 (-1 = discontinuous); None = smooth to MAX_ORDER."""
+    orders = [k.jump_order for k in knots if k.jump_order is not None]
+    return min(orders) - 1 if orders else None

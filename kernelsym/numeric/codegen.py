@@ -1,0 +1,409 @@
+"""Code generation: a kernel's exact pieces printed as a numba module, written to a cache and imported.
+
+For a kernel and a dimension d the generated module holds scalar ``@njit(cache=True)`` functions of
+the dim-normalised kernel (sigma_d from :func:`kernelsym.analysis.normalise.sigma`)
+
+.. math:: w_d(q) = \\sigma_d w(q), \\qquad w_d'(q), \\qquad w_d''(q), \\qquad q \\ge 0,
+
+one ``if q < k1: ... elif q < k2: ... else: return 0.0`` chain over the pieces (the form
+``lambdify(..., "math")`` prints and numba compiles well), plus loops over float64 arrays.
+At q = 0 the first piece is used, so ``dw(0.0)`` is the one-sided limit q -> 0+ (criterion 2,
+Eq. (8) of the paper).
+
+Printing, piece by piece:
+
+* a rational function of q with rational coefficients is factored over Q; each linear factor is
+  printed as ``(b - a*q)**m``, oriented positive on its interval, so values near a zero at a knot
+  or at the support keep their relative accuracy (``(3.0 - q)**5`` near q = 3); other factors are
+  printed in Horner form in t = q - c, with the centre c in {lo, mid, hi} of the piece that
+  minimises the worst ratio sum_k |b_k t^k| / |p(q)| over the piece (no cancellation);
+* anything else goes through :class:`sympy.printing.pycode.PythonCodePrinter` (``math.exp``,
+  ``math.cos``...) after every numeric sub-expression is folded to a float;
+* constants are folded exactly (SymPy, 40 digits) and printed with ``repr(float(...))``: 17
+  significant digits, an exact round trip.
+
+The source is deterministic (no timestamps, object ids or hash-ordered iteration), so it names
+its own file: ``k_<id>_d<dim>_<sha256[:12]>.py`` in ``$KERNELSYM_CACHE`` (default
+``~/.cache/kernelsym/codegen``), written atomically (tempfile + ``os.replace``; processes may
+race) and imported with importlib, so that numba's ``cache=True`` finds it again in the next
+process. A small index file, keyed by the kernel's exact data (and the sources of this module,
+:mod:`kernelsym.kernel`, the normalisation modules and the SymPy version), points to the module, so
+a warm process skips SymPy altogether. This cache directory is the only place the library writes
+to, and only this module writes there.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import math
+import os
+import re
+import sys
+from dataclasses import dataclass
+from functools import cache, lru_cache
+from pathlib import Path
+
+import sympy as sp
+from sympy.printing.codeprinter import PrintMethodNotImplementedError
+from sympy.printing.pycode import PythonCodePrinter
+
+from kernelsym.errors import KernelError
+from kernelsym.kernel import Kernel
+from kernelsym.outfiles import write_atomic
+from kernelsym.symbols import q
+
+__all__ = ["NumericKernel", "cache_dir", "generate_source", "numeric"]
+
+_NAMES = ("w", "dw", "d2w")
+
+
+@dataclass(frozen=True)
+class NumericKernel:
+    """Compiled callables of the dim-normalised kernel sigma_d w(q) (see the module docstring)."""
+
+    kernel_id: str
+    name: str
+    dim: int
+    w: object
+    dw: object
+    d2w: object
+    wdw: object
+    w_array: object
+    dw_array: object
+    d2w_array: object
+    support: float
+    sigma: float
+    knots: tuple[float, ...]
+    source: str
+    module_path: str
+
+
+def cache_dir() -> Path:
+    """``$KERNELSYM_CACHE`` or ``~/.cache/kernelsym/codegen``."""
+    return Path(os.environ.get("KERNELSYM_CACHE") or Path.home() / ".cache" / "kernelsym" / "codegen")
+
+
+def _lit(value) -> str:
+    """An exact SymPy number as a float literal with 17 significant digits (exact round trip)."""
+    value = float(sp.N(value, 40))
+    return repr(value) if math.isfinite(value) else ("-" if value < 0 else "") + "math.inf"
+
+
+# -- rational functions: factored, Horner in a well-chosen variable ------------------------------
+
+def _center(coeffs: list, lo: sp.Expr, hi: sp.Expr) -> sp.Expr:
+    """The expansion point in {lo, mid, hi} that minimises cancellation in Horner form.
+
+    The measure is max over the piece of sum_k |b_k t^k| / |p(q)|, t = q - c (points where
+    |p| < 1e-8 max |p| are left out: no centre helps at an interior zero).
+    """
+    if hi == sp.oo:
+        return lo
+    fc = [float(c) for c in coeffs]
+    xs = [float(lo) + (float(hi) - float(lo)) * i / 64 for i in range(65)]
+    values = [abs(sum(c * x**k for k, c in enumerate(fc))) for x in xs]
+    floor = 1e-8 * max(values)
+    best, best_cond = lo, math.inf
+    for c in (lo, (lo + hi) / 2, hi):
+        cf = float(c)
+        b = _shifted(fc, cf)
+        cond = max(sum(abs(bk * (x - cf)**k) for k, bk in enumerate(b)) / v
+                   for x, v in zip(xs, values, strict=True) if v > floor)
+        if cond < best_cond / 2:  # prefer the lower end (t = q on the first piece) unless clearly worse
+            best, best_cond = c, cond
+    return best
+
+
+def _shifted(coeffs: list, c) -> list:
+    """Coefficients of p(t + c) from those of p(q), low to high (Taylor shift; exact for exact input)."""
+    res = list(coeffs)
+    for i in range(len(res)):
+        for j in range(len(res) - 2, i - 1, -1):
+            res[j] = res[j] + c * res[j + 1]
+    return res
+
+
+def _horner(coeffs: list, v: str) -> str:
+    """``b0 + v*(b1 + v*(...))`` from exact coefficients (low to high), zero runs as powers."""
+    def power(m):
+        return v if m == 1 else f"{v}**{m}"
+
+    def nested(cs):
+        head = _lit(cs[0])
+        rest = cs[1:]
+        if not any(rest):
+            return head
+        m = next(i for i, c in enumerate(rest) if c != 0)
+        tail = rest[m:]
+        if len(tail) == 1:
+            term = {1: "", -1: "-"}.get(tail[0], f"{_lit(tail[0])}*") + power(m + 1)
+        else:
+            term = f"{power(m + 1)}*({nested(tail)})"
+        return f"{head} - {term[1:]}" if term.startswith("-") else f"{head} + {term}"
+
+    m = next(i for i, c in enumerate(coeffs) if c != 0)
+    body = nested(coeffs[m:])
+    if m == 0:
+        return body
+    return f"{power(m)}*({body})" if len(coeffs) - m > 1 else f"{body}*{power(m)}"
+
+
+def _linear(a: sp.Integer, b: sp.Integer, sign: int) -> str:
+    """``sign * (a q + b)`` printed as ``2.0 - q``, ``3.0*q + 2.0``, ``q``..."""
+    a, b = sign * a, sign * b
+    aq = "q" if abs(a) == 1 else f"{_lit(abs(a))}*q"
+    if b == 0:
+        return aq if a > 0 else f"-{aq}"
+    return f"{aq} {'+' if b > 0 else '-'} {_lit(abs(b))}" if a > 0 else f"{_lit(b)} - {aq}"
+
+
+def _product(total: sp.Expr, top: list[tuple[str, int]], bottom: list[tuple[str, int]]) -> str:
+    """``total * prod(top) / prod(bottom)`` from (text, power) factors, parenthesised as needed."""
+    def factor(text, mult, alone=False):
+        if alone and mult == 1:
+            return text
+        text = f"({text})" if " " in text or text.startswith("-") else text
+        return text if mult == 1 else f"{text}**{mult}"
+
+    alone = total == 1 and len(top) == 1 and not bottom
+    parts = [factor(t, m, alone) for t, m in top]
+    if abs(total) != 1 or not parts:
+        parts.insert(0, _lit(total))
+    text = ("-" if total == -1 and top else "") + "*".join(parts)
+    if bottom:
+        den = "*".join(factor(t, m) for t, m in bottom)
+        text += "/" + (den if len(bottom) == 1 else f"({den})")
+    return text
+
+
+def _factors(poly: sp.Poly) -> tuple[sp.Expr, list[tuple[list, int]]]:
+    """(content, [(coefficients low to high, multiplicity), ...]) of an irreducible factorisation over Q."""
+    content, factors = poly.factor_list()
+    return content, [(list(reversed(f.all_coeffs())), m) for f, m in factors]
+
+
+def _rational(expr: sp.Expr, const: sp.Expr, lo: sp.Expr, hi: sp.Expr, t: str) -> tuple[list[str], str] | None:
+    """``const * expr`` as (setup lines, expression), or None if expr is not rational over Q."""
+    if expr.is_polynomial(q):
+        polys = (sp.Poly(expr, q), sp.Poly(1, q))
+    else:
+        num, den = sp.fraction(sp.cancel(sp.together(expr)))
+        polys = (sp.Poly(num, q), sp.Poly(den, q))
+    if any(p.domain not in (sp.ZZ, sp.QQ) for p in polys):
+        return None
+    mid = lo + 1 if hi == sp.oo else (lo + hi) / 2
+    (cn, top), (cd, bottom) = (_factors(p) for p in polys)
+    total = const * cn / cd
+    fold = next((i for i, (c, m) in enumerate(top) if m == 1 and len(c) > 2), None)
+    setup, centres, parts = [], [], ([], [])
+    for side, factors in enumerate((top, bottom)):
+        for i, (coeffs, mult) in enumerate(factors):
+            if len(coeffs) == 2:
+                sign = 1 if coeffs[1] * mid + coeffs[0] > 0 else -1
+                total *= sign**mult
+                parts[side].append((_linear(coeffs[1], coeffs[0], sign), mult))
+                continue
+            if side == 0 and i == fold:
+                coeffs, total = [total * c for c in coeffs], sp.Integer(1)
+            c = _center(coeffs, lo, hi)
+            if c != 0 and c not in centres:
+                centres.append(c)
+                setup.append(f"{t}{len(centres) if len(centres) > 1 else ''} = q - {_lit(c)}")
+            var = "q" if c == 0 else t + (str(centres.index(c) + 1) if centres.index(c) else "")
+            parts[side].append((_horner(_shifted(coeffs, c), var), mult))
+    return setup, _product(total, *parts)
+
+
+# -- everything else: SymPy's Python printer on constant-folded expressions -----------------------
+
+class _Printer(PythonCodePrinter):
+    """``PythonCodePrinter`` with floats printed as exact 17-digit literals, integer powers kept."""
+
+    def _print_Float(self, expr):
+        return repr(float(expr))
+
+    def _print_Integer(self, expr):
+        return repr(float(expr))
+
+    def _print_Rational(self, expr):
+        return _lit(expr)
+
+    def _print_Pow(self, expr, rational=False):
+        if expr.exp.is_Integer:  # integer powers stay integer: numba unrolls them into products
+            base = self.parenthesize(expr.base, sp.printing.precedence.PRECEDENCE["Pow"])
+            return f"{base}**{int(expr.exp)}" if expr.exp > 0 else f"(1.0/{base}**{-int(expr.exp)})"
+        return super()._print_Pow(expr, rational=rational)
+
+
+def _fold(expr: sp.Expr) -> sp.Expr:
+    """Every numeric sub-expression replaced by a 40-digit Float (integers kept for powers)."""
+    if expr.is_Integer or not expr.args and not expr.is_number:
+        return expr
+    if expr.is_number:
+        return sp.Float(sp.N(expr, 40), 40)
+    return expr.func(*[_fold(a) for a in expr.args])
+
+
+@cache
+def _print_piece(expr: sp.Expr, lo: sp.Expr, hi: sp.Expr) -> tuple[tuple[str, ...], str]:
+    """(setup lines, expression text) for one piece of w, w' or w'' (shifted variables named t, t2...)."""
+    if expr == 0:
+        return (), "0.0"
+    if not expr.has(q):
+        return (), _lit(expr)
+    const, rest = expr.as_independent(q, as_Add=False)
+    if rest.is_rational_function(q):
+        printed = _rational(rest, const, lo, hi, "t")
+        if printed is not None:
+            return tuple(printed[0]), printed[1]
+    try:
+        return (), _Printer().doprint(_fold(expr))
+    except PrintMethodNotImplementedError:
+        raise KernelError(f"no numeric code for {expr}: it uses a function outside Python's math module") from None
+
+
+def _renamed(printed: tuple[tuple[str, ...], str], name: str) -> tuple[list[str], str]:
+    """The printed piece with its shifted variables t, t2... renamed (to share a function body)."""
+    def rename(text):
+        return re.sub(r"\bt(\d*)\b", name + r"\1", text)
+
+    setup, text = printed
+    return [rename(line) for line in setup], rename(text)
+
+
+# -- the module ---------------------------------------------------------------------------------
+
+def _function(name: str, columns: list[list[sp.Expr]], pieces, label: str, support: sp.Expr) -> str:
+    """One scalar njit function: an if/elif/else chain over the pieces, returning one value per column."""
+    lines = ["@njit(cache=True)", f"def {name}(q):", f'    """{label} for q >= 0."""']
+    firsts = [col[0] for col in columns]
+    if any(e.subs(q, 0).has(sp.nan, sp.zoo, sp.oo, -sp.oo) for e in firsts):
+        lines += ["    if q == 0.0:", "        return " + ", ".join(_lit(sp.limit(e, q, 0, "+")) for e in firsts)]
+    for i, piece in enumerate(pieces):
+        printed = [_renamed(_print_piece(col[i], piece.lo, piece.hi), name)
+                   for col, name in zip(columns, ("t", "u"), strict=False)]
+        body = [s for setup, _ in printed for s in setup] + ["return " + ", ".join(text for _, text in printed)]
+        if piece.hi == sp.oo and i == 0:  # one piece on [0, oo): no condition
+            lines += [f"    {b}" for b in body]
+            break
+        test = f"q < {_lit(piece.hi)}:"
+        head = "else:" if piece.hi == sp.oo else (f"if {test}" if i == 0 else f"elif {test}")
+        lines += [f"    {head}"] + [f"        {b}" for b in body]
+    if support != sp.oo:
+        lines += ["    else:", "        return " + ", ".join("0.0" for _ in columns)]
+    return "\n".join(lines)
+
+
+_ARRAY = '''@njit(cache=True)
+def {name}_array(qs):
+    """{name}(q) over a float64 array."""
+    out = np.empty(qs.shape[0])
+    for i in range(qs.shape[0]):
+        out[i] = {name}(qs[i])
+    return out'''
+
+
+def _plain(text: str) -> str:
+    """``text`` safe inside a comment or a docstring: one line, no backslashes or double quotes."""
+    return " ".join(str(text).split()).replace("\\", "/").replace('"', "'")
+
+
+def generate_source(kernel: Kernel, dim: int = 1) -> str:
+    """The Python source of the numeric module of ``kernel`` in ``dim`` dimensions (deterministic)."""
+    from kernelsym.analysis.normalise import sigma as exact_sigma
+
+    sig = exact_sigma(kernel, dim)
+    name = _plain(kernel.name)
+    header = [
+        "# Generated by kernelsym.numeric.codegen from the exact kernel: do not edit.",
+        f"# kernel: {_plain(kernel.id)} ({name}), dim = {dim}",
+        f"# w(q) = {sp.sstr(kernel.w)}",
+        f"# support R = {sp.sstr(kernel.support)}, sigma_{dim} = {sp.sstr(sig)}",
+        "import math  # noqa: F401",
+        "",
+        "import numpy as np",
+        "from numba import njit",
+        "",
+        f"KERNEL_ID = {kernel.id!r}",
+        f"NAME = {kernel.name!r}",
+        f"DIM = {dim}",
+        f"SUPPORT = {'math.inf' if kernel.support == sp.oo else _lit(kernel.support)}",
+        f"SIGMA = {_lit(sig)}",
+        f"KNOTS = {tuple(float(sp.N(k, 40)) for k in kernel.knots)!r}",
+    ]
+    blocks = ["\n".join(header)]
+    columns = [[sig * e for e in (kernel.derivative(n) if n else [p.expr for p in kernel.pieces])] for n in range(3)]
+    for order, function in enumerate(_NAMES):
+        label = f"sigma_{dim} * w{chr(39) * order}(q) of {name}"
+        blocks.append(_function(function, [columns[order]], kernel.pieces, label, kernel.support))
+    label = f"(w(q), w'(q)) of {name} in one call (for lattice sums)"
+    blocks.append(_function("wdw", columns[:2], kernel.pieces, label, kernel.support))
+    blocks += [_ARRAY.format(name=function) for function in _NAMES]
+    return "\n\n\n".join(blocks) + "\n"
+
+
+def _module_name(kernel_id: str, dim: int, digest: str) -> str:
+    return f"k_{re.sub(r'[^A-Za-z0-9]', '_', kernel_id)}_d{dim}_{digest[:12]}"
+
+
+@lru_cache(maxsize=1)
+def _generator_digest() -> str:
+    """A digest of everything the generated source depends on besides the kernel's data."""
+    import kernelsym.analysis.exact
+    import kernelsym.analysis.integrals
+    import kernelsym.analysis.normalise
+    import kernelsym.kernel
+
+    digest = hashlib.sha256(sp.__version__.encode())
+    for module in (sys.modules[__name__], kernelsym.kernel, kernelsym.analysis.normalise,
+                   kernelsym.analysis.integrals, kernelsym.analysis.exact):
+        digest.update(Path(module.__file__).read_bytes())
+    return digest.hexdigest()
+
+
+def _index_path(kernel: Kernel, dim: int) -> Path:
+    """The index entry for the kernel's exact data (and this generator's source)."""
+    key = "\n".join([_generator_digest(), kernel.id, kernel.name, sp.srepr(kernel.w), sp.srepr(kernel.support),
+                     str(dim)])
+    return cache_dir() / "index" / f"{hashlib.sha256(key.encode()).hexdigest()[:24]}.txt"
+
+
+def _load(path: Path):
+    name = f"kernelsym_generated.{path.stem}"
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def _module_path(kernel: Kernel, dim: int) -> Path:
+    """The cached module file for (kernel, dim): found through the index, else generated."""
+    index = _index_path(kernel, dim)
+    if index.is_file():
+        path = cache_dir() / index.read_text(encoding="utf-8").strip()
+        if path.is_file():
+            return path
+    source = generate_source(kernel, dim)
+    path = cache_dir() / f"{_module_name(kernel.id, dim, hashlib.sha256(source.encode()).hexdigest())}.py"
+    if not path.is_file() or path.read_text(encoding="utf-8") != source:
+        write_atomic(path, source)
+    write_atomic(index, path.name + "\n")
+    return path
+
+
+@cache
+def numeric(kernel: Kernel, dim: int = 1) -> NumericKernel:
+    """The compiled numeric kernel of ``kernel`` normalised in ``dim`` dimensions (cached).
+
+    Raises :class:`~kernelsym.errors.KernelError` when w is not normalisable in ``dim`` D.
+    Functions compile on first call (or load from numba's cache).
+    """
+    path = _module_path(kernel, dim)
+    mod = _load(path)
+    return NumericKernel(kernel.id, kernel.name, dim, mod.w, mod.dw, mod.d2w, mod.wdw, mod.w_array, mod.dw_array,
+                         mod.d2w_array, float(mod.SUPPORT), float(mod.SIGMA), tuple(mod.KNOTS),
+                         path.read_text(encoding="utf-8"), str(path))

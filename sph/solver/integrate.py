@@ -1,0 +1,199 @@
+"""Time stepping (leapfrog, second order) and the per-step stability checks.
+
+The leapfrog of Liu & Liu (2003; written in kick-drift-kick form), with v and e kept
+synchronised with x so that every step ends with a consistent state:
+
+.. math::
+
+    v^{n+1/2} = v^n + \\tfrac{\\Delta t}{2} a^n, \\quad e^{n+1/2} = e^n + \\tfrac{\\Delta t}{2} \\dot e^n,
+    \\quad x^{n+1} = x^n + \\Delta t\\, v^{n+1/2},
+
+    (a, \\dot e)^{n+1} = F(x^{n+1}, v^{n+1/2} + \\tfrac{\\Delta t}{2} a^n, e^{n+1/2} + \\tfrac{\\Delta t}{2} \\dot e^n),
+
+    v^{n+1} = v^{n+1/2} + \\tfrac{\\Delta t}{2} a^{n+1},
+    \\quad e^{n+1} = e^{n+1/2} + \\tfrac{\\Delta t}{2} \\dot e^{n+1}.
+
+The forces depend on v (viscosity, Eq. 15), so they are evaluated at the predicted
+v^{n+1} = v^n + dt a^n (error O(dt^2), hence O(dt^3) per step after the half kick):
+exactly the trajectory of Liu & Liu's scheme, one force evaluation per step (plus one
+at t = 0). Fixed ghosts are never kicked; the impulse and heat they absorb (their
+``a`` and ``de`` are the reactions) are summed for the conservation diagnostics.
+
+After every step the real particles are checked (inside numba): x, v, e and rho finite,
+rho > 0, e > 0; and after every drift, that no real particle has passed the fixed ghosts.
+The first failing particle stops the run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from numba import njit, prange
+
+from sph.solver.neighbours import sort_real
+from sph.solver.particles import Particles
+
+REASONS = ("", "non-finite position", "non-finite velocity", "non-finite energy", "non-finite density",
+           "density <= 0", "energy <= 0", "a particle crossed the boundary ghosts")
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How an integration ended: ``failure`` is None or (step, time, particle, reason)."""
+
+    steps: int
+    pairs: int
+    impulse: float
+    heat: float
+    failure: dict | None
+
+
+@njit(cache=True)
+def kick_drift_serial(dt, x, v, e, a, de, vh, eh, lo, hi):
+    """Half kick, drift, and the predicted v, e at the new positions (stored in v, e)."""
+    for i in range(lo, hi):
+        vh[i] = v[i] + 0.5 * dt * a[i]
+        eh[i] = e[i] + 0.5 * dt * de[i]
+        x[i] += dt * vh[i]
+        v[i] = vh[i] + 0.5 * dt * a[i]
+        e[i] = eh[i] + 0.5 * dt * de[i]
+
+
+@njit(cache=True, parallel=True)
+def kick_drift_parallel(dt, x, v, e, a, de, vh, eh, lo, hi):
+    """:func:`kick_drift_serial` over the threads."""
+    for i in prange(lo, hi):
+        vh[i] = v[i] + 0.5 * dt * a[i]
+        eh[i] = e[i] + 0.5 * dt * de[i]
+        x[i] += dt * vh[i]
+        v[i] = vh[i] + 0.5 * dt * a[i]
+        e[i] = eh[i] + 0.5 * dt * de[i]
+
+
+@njit(cache=True)
+def kick_serial(dt, v, e, a, de, vh, eh, lo, hi):
+    """The closing half kick: v = v^{n+1/2} + dt/2 a^{n+1}, e likewise."""
+    for i in range(lo, hi):
+        v[i] = vh[i] + 0.5 * dt * a[i]
+        e[i] = eh[i] + 0.5 * dt * de[i]
+
+
+@njit(cache=True, parallel=True)
+def kick_parallel(dt, v, e, a, de, vh, eh, lo, hi):
+    """:func:`kick_serial` over the threads."""
+    for i in prange(lo, hi):
+        v[i] = vh[i] + 0.5 * dt * a[i]
+        e[i] = eh[i] + 0.5 * dt * de[i]
+
+
+@njit(cache=True)
+def _reason(x, v, e, rho, i):
+    if not math.isfinite(x[i]):
+        return 1
+    if not math.isfinite(v[i]):
+        return 2
+    if not math.isfinite(e[i]):
+        return 3
+    if not math.isfinite(rho[i]):
+        return 4
+    if not rho[i] > 0.0:
+        return 5
+    if not e[i] > 0.0:
+        return 6
+    return 0
+
+
+@njit(cache=True)
+def _verdict(first, x, v, e, rho, lo, hi):
+    if first < hi:
+        return first, _reason(x, v, e, rho, first)
+    return -1, 0
+
+
+@njit(cache=True)
+def crossed(x, lo, hi):
+    """(index, 7) when a real particle has passed the fixed ghosts (x sorted on [lo, hi)), else (-1, 0).
+
+    Checked before the derivatives: the sweep assumes the whole array sorted.
+    """
+    if lo > 0 and x[lo] <= x[lo - 1]:
+        return lo, 7
+    if hi < x.size and x[hi - 1] >= x[hi]:
+        return hi - 1, 7
+    return -1, 0
+
+
+@njit(cache=True)
+def check_serial(x, v, e, rho, lo, hi):
+    """(index, reason code) of the first failing real particle, or (-1, 0).
+
+    z = sum of (f - f) over x, v, e, rho is 0 exactly when all four are finite, NaN otherwise.
+    """
+    first = hi
+    for i in range(lo, hi):
+        z = (x[i] - x[i]) + (v[i] - v[i]) + (e[i] - e[i]) + (rho[i] - rho[i])
+        if not (z == 0.0 and rho[i] > 0.0 and e[i] > 0.0):
+            first = i
+            break
+    return _verdict(first, x, v, e, rho, lo, hi)
+
+
+@njit(cache=True, parallel=True)
+def check_parallel(x, v, e, rho, lo, hi):
+    """:func:`check_serial` over the threads (a min-reduction finds the first failure)."""
+    first = hi
+    for i in prange(lo, hi):
+        z = (x[i] - x[i]) + (v[i] - v[i]) + (e[i] - e[i]) + (rho[i] - rho[i])
+        if not (z == 0.0 and rho[i] > 0.0 and e[i] > 0.0):
+            first = min(first, i)
+    return _verdict(first, x, v, e, rho, lo, hi)
+
+
+@njit(cache=True)
+def fixed_sums(m, a, de, lo, hi):
+    """sum over the ghosts of m a and m de (the reactions of the forces on the real particles)."""
+    sa = 0.0
+    se = 0.0
+    for i in range(lo):
+        sa += m[i] * a[i]
+        se += m[i] * de[i]
+    for i in range(hi, m.size):
+        sa += m[i] * a[i]
+        se += m[i] * de[i]
+    return sa, se
+
+
+def integrate(p: Particles, derivatives, dt: float, steps: int, parallel: bool = False) -> Outcome:
+    """Advance ``p`` by ``steps`` leapfrog steps of ``dt`` in place.
+
+    ``derivatives(p) -> pairs`` fills ``p.rho``, ``p.a``, ``p.de`` (a backend); ``parallel``
+    runs the per-particle updates over the numba threads.
+    """
+    kick_drift, kick, check = (kick_drift_parallel, kick_parallel, check_parallel) if parallel else \
+        (kick_drift_serial, kick_serial, check_serial)
+    lo, hi = p.lo, p.hi
+    vh, eh = p.v.copy(), p.e.copy()
+    pairs = derivatives(p)
+    impulse = heat = 0.0
+    index, code = check(p.x, p.v, p.e, p.rho, lo, hi)
+    done = 0
+    while code == 0 and done < steps:
+        sa, se = fixed_sums(p.m, p.a, p.de, lo, hi)
+        kick_drift(dt, p.x, p.v, p.e, p.a, p.de, vh, eh, lo, hi)
+        sort_real(p.x, lo, hi, (p.v, p.e, vh, eh, p.m, p.ids))
+        index, code = crossed(p.x, lo, hi)
+        if code:
+            done += 1
+            break
+        pairs += derivatives(p)
+        kick(dt, p.v, p.e, p.a, p.de, vh, eh, lo, hi)
+        sb, sf = fixed_sums(p.m, p.a, p.de, lo, hi)
+        impulse += 0.5 * dt * (sa + sb)
+        heat += 0.5 * dt * (se + sf)
+        done += 1
+        index, code = check(p.x, p.v, p.e, p.rho, lo, hi)
+    failure = None
+    if code:
+        failure = {"step": done, "time": done * dt, "particle": int(p.ids[index]), "reason": REASONS[code]}
+    return Outcome(done, int(pairs), impulse, heat, failure)
