@@ -107,11 +107,53 @@ def test_gaussian_factorises_on_square_and_cubic_lattices(dim):
 
 
 def test_gaussian_along_the_diagonal_factorises():
+    """Along (1, 1) each axis sees the offset s/sqrt 2: M = M1^2, grad = (N1 M1, N1 M1), N = grad . e = sqrt 2 N1 M1."""
     gaussian = catalogue.get("gaussian")
     M1, N1 = sums(gaussian, S / math.sqrt(2), ALPHAS)
-    M, N = sums(gaussian, S, ALPHAS, 2, (1.0, 1.0))
+    M, N, N_vec = sums(gaussian, S, ALPHAS, 2, (1.0, 1.0), vector=True)
     assert np.max(np.abs(M - M1**2)) <= 1e-14
-    assert np.max(np.abs(N - N1 * M1)) <= 1e-14
+    assert np.max(np.abs(N - math.sqrt(2) * N1 * M1)) <= 1e-14
+    assert np.max(np.abs(N_vec[..., 0] - N1 * M1)) <= 1e-14 and np.max(np.abs(N_vec[..., 1] - N1 * M1)) <= 1e-14
+
+
+def _loop_sum(w, dw, dim, s, alpha, e, R):
+    """M, N . e and N by plain Python loops over the lattice points (independent of both implementations)."""
+    e = np.asarray(e, dtype=float) / np.linalg.norm(e)
+    p = s * e
+    K = math.ceil(s + R * alpha) + 1
+    m, grad = 0.0, np.zeros(dim)
+    for k in np.ndindex(*([2 * K + 1] * dim)):
+        d = p - (np.array(k, dtype=float) - K)
+        r = math.sqrt(float(d @ d))
+        if r >= R * alpha:
+            continue
+        m += float(w(np.array(r / alpha)))
+        grad += float(dw(np.array(r / alpha))) * (d / r if r > 0 else e)
+    return m / alpha**dim, float(grad @ e) / alpha**dim, grad / alpha**dim
+
+
+@pytest.mark.parametrize(("kernel_id", "dim", "direction"), [
+    ("b-spline", 2, (1.0, 0.0)), ("b-spline", 2, (0.0, 1.0)), ("b-spline", 2, (1.0, 1.0)),
+    ("quartic", 3, (1.0, 1.0, 1.0)), ("q-spline", 3, (0.0, 0.0, 1.0))])
+def test_N_is_the_component_along_the_direction(kernel_id, dim, direction):
+    kernel = catalogue.get(kernel_id)
+    w, dw = _numpy_kernel(kernel, dim)
+    for u, a in ((0.25, 1.2), (0.4, 0.9), (0.0, 1.3)):
+        M_ref, N_ref, vec_ref = _loop_sum(w, dw, dim, u, a, direction, float(kernel.support))
+        [(_, _, M, N, vec)] = point_sums(kernel, [(u, a)], dim, direction)
+        assert M == pytest.approx(M_ref, abs=1e-13) and N == pytest.approx(N_ref, abs=1e-13)
+        assert np.max(np.abs(np.array(vec) - vec_ref)) <= 1e-13 and len(vec) == dim
+
+
+def test_N_along_y_equals_N_along_x_on_the_square_lattice():
+    """The audit's case: --dim 2 --direction 0,1 --at 0.25,1.2 gave N = 0 (the x component)."""
+    b = catalogue.get("b-spline")
+    [(_, _, _, n_x, vec_x)] = point_sums(b, [(0.25, 1.2)], 2, (1.0, 0.0))
+    [(_, _, _, n_y, vec_y)] = point_sums(b, [(0.25, 1.2)], 2, (0.0, 1.0))
+    assert abs(n_x) > 1e-3 and n_y == pytest.approx(n_x, rel=1e-13)
+    assert vec_y[0] == pytest.approx(0.0, abs=1e-15) and vec_y[1] == pytest.approx(n_x, rel=1e-13)
+    g = grid(0.05)
+    assert criteria(b, g, 2, (0.0, 1.0)).l2 == pytest.approx(criteria(b, g, 2).l2, rel=1e-12)
 
 
 def test_grid_of_the_paper():
@@ -152,7 +194,8 @@ def test_unnormalised_kernel_is_normalised_for_the_criteria():
 
 
 def test_point_sums_and_bad_alpha():
-    [(u, a, M, N)] = point_sums(catalogue.get("b-spline"), [(0.3, 1.0)])
+    [(u, a, M, N, vec)] = point_sums(catalogue.get("b-spline"), [(0.3, 1.0)])
+    assert vec == [N]
     assert (u, a) == (0.3, 1.0) and M == pytest.approx(1.0, abs=1e-14) and N == pytest.approx(0.0, abs=1e-14)
     with pytest.raises(KernelError):
         sums(catalogue.get("b-spline"), [0.1], [0.0])

@@ -59,7 +59,7 @@ def result_json(res, points, rank: int) -> dict:
         "worst_M": {"u": res.worst_M.u, "alpha": res.worst_M.alpha, "M": res.worst_M.value,
                     "deviation": res.worst_M.value - 1.0},
         "worst_N": {"u": res.worst_N.u, "alpha": res.worst_N.alpha, "N": res.worst_N.value},
-        "points": [{"u": u, "alpha": a, "M": m, "N": n} for u, a, m, n in points],
+        "points": [{"u": u, "alpha": a, "M": m, "N": n, "N_vector": nv} for u, a, m, n, nv in points],
     }
 
 
@@ -89,8 +89,10 @@ def render(results, points, ranks, g, dim: int) -> str:
                                     "worst N (u/d, alpha)"])]
     if any(points):
         prow = [[results[i].kernel_id, f"{u:g}", f"{a:g}", f"{m:.16g}", f"{n:.16g}"]
-                for i in order for u, a, m, n in points[i]]
-        lines += ["", table(prow, ["kernel", "u/d", "alpha", "M", "N"])]
+                + ([", ".join(f"{x:.6g}" for x in nv)] if dim > 1 else [])
+                for i in order for u, a, m, n, nv in points[i]]
+        lines += ["", table(prow, ["kernel", "u/d", "alpha", "M", "N (along e)" if dim > 1 else "N"]
+                            + (["N vector"] if dim > 1 else []))]
     notes = [f"* normalised for the criteria: sigma_{dim} = {r.sigma:.16g} applied to w"
              for r in (results[i] for i in order) if r.normalised_for_criteria]
     if not g.uniform:

@@ -121,20 +121,24 @@ def _q_cut(nk) -> float:
     return cutoff(lambda x: nk.wdw(x)[0], nk.support, nk.kernel_id)  # wdw: compiled anyway for the sums
 
 
-def sums(kernel: Kernel, s, alpha, dim: int = 1, direction=None) -> tuple[np.ndarray, np.ndarray]:
-    """M and N (arrays len(s) x len(alpha)) at offsets s = u/d along ``direction`` (default e_x)."""
+def sums(kernel: Kernel, s, alpha, dim: int = 1, direction=None, vector: bool = False):
+    """M and N (arrays len(s) x len(alpha)) at offsets s = u/d along ``direction`` (default e_x).
+
+    N is the component of the vector h grad<1> along the offset direction e (in 1D: the sum of Eq. 10);
+    with ``vector`` the vector itself (len(s) x len(alpha) x dim) comes third.
+    """
     from kernelsym.numeric.lattice import lattice_sums
 
     nk = numeric(kernel, dim)
-    return lattice_sums(nk, np.atleast_1d(s), np.atleast_1d(alpha), direction, _q_cut(nk))
+    return lattice_sums(nk, np.atleast_1d(s), np.atleast_1d(alpha), direction, _q_cut(nk), vector=vector)
 
 
-def point_sums(kernel: Kernel, points, dim: int = 1, direction=None) -> list[tuple[float, float, float, float]]:
-    """(u, alpha, M, N) at each given (u/d, alpha) point."""
+def point_sums(kernel: Kernel, points, dim: int = 1, direction=None) -> list[tuple]:
+    """(u, alpha, M, N, N_vector) at each given (u/d, alpha) point; N = N_vector . e, N_vector a list of dim floats."""
     out = []
     for u, a in points:
-        M, N = sums(kernel, [u], [a], dim, direction)
-        out.append((float(u), float(a), float(M[0, 0]), float(N[0, 0])))
+        M, N, N_vec = sums(kernel, [u], [a], dim, direction, vector=True)
+        out.append((float(u), float(a), float(M[0, 0]), float(N[0, 0]), [float(x) for x in N_vec[0, 0]]))
     return out
 
 

@@ -7,12 +7,15 @@ particle spacing d) and alpha = h/d, on the unit lattice Z^d:
 
     M(s, \\alpha) = \\frac{1}{\\alpha^d} \\sum_{k \\in Z^d} w_d\\left(\\frac{|s e - k|}{\\alpha}\\right),
     \\qquad
-    N(s, \\alpha) = \\frac{1}{\\alpha^d} \\sum_{k \\in Z^d} w_d'\\left(\\frac{|s e - k|}{\\alpha}\\right)
-                    \\frac{(s e - k)_x}{|s e - k|}.
+    \\mathbf{N}(s, \\alpha) = \\frac{1}{\\alpha^d} \\sum_{k \\in Z^d} w_d'\\left(\\frac{|s e - k|}{\\alpha}\\right)
+                    \\frac{s e - k}{|s e - k|}, \\qquad N = \\mathbf{N} \\cdot e.
 
 In 1D these are Eqs. (5)-(6) and (9)-(10) of the paper, normalised so that the targets are M = 1 and
-N = 0 (N = alpha dM/ds). A lattice point at r = |s e - k| = 0 contributes the limit s -> 0+ along e:
-w_d'(0+) e_x (in 1D sign(0) = +1, so N(0, alpha) = w_1'(0+)/alpha: criterion 3 reduces to criterion 2).
+N = 0. The vector N is h grad<1> (h times the gradient of M with respect to the estimated point: N = alpha dM/ds
+along e); N, the criterion, is its component along the offset direction e (in 1D the sum itself), and the
+other components are returned on request (``vector=True``). A lattice point at r = |s e - k| = 0 contributes
+the limit s -> 0+ along e: w_d'(0+) e (in 1D sign(0) = +1, so N(0, alpha) = w_1'(0+)/alpha: criterion 3
+reduces to criterion 2).
 
 The sum runs over the lattice points with r < ``reach`` (in units of d): R alpha for a compact kernel,
 q_c alpha for an infinite one, with |w(q)| < 1e-17 max|w| for q >= q_c (:func:`cutoff`).
@@ -35,7 +38,7 @@ from kernelsym.errors import KernelError
 
 _WDW = types.FunctionType(types.UniTuple(types.float64, 2)(types.float64))
 _SIGNATURE = types.void(_WDW, types.float64[:], types.float64[:], types.float64[:], types.float64[:],
-                        types.float64[:, :], types.float64[:, :])
+                        types.float64[:, :], types.float64[:, :, :])
 _MAX_CUTOFF = 1024.0
 _MAX_REACH = {1: 2048.0, 2: 96.0, 3: 24.0}
 
@@ -53,7 +56,7 @@ def _sums_1d(wdw, s, alpha, reach, e, M, N):
                 m += v
                 n += dv if d >= 0.0 else -dv
             M[i, j] = m / a
-            N[i, j] = n / a
+            N[i, j, 0] = n / a
 
 
 def _sums_2d(wdw, s, alpha, reach, e, M, N):
@@ -64,22 +67,31 @@ def _sums_2d(wdw, s, alpha, reach, e, M, N):
             px = s[i] * e[0]
             py = s[i] * e[1]
             m = 0.0
-            n = 0.0
+            nx = 0.0
+            ny = 0.0
             for kx in range(math.ceil(px - rr), math.floor(px + rr) + 1):
                 dx = px - kx
                 ry = math.sqrt(max(rr * rr - dx * dx, 0.0))
                 my = 0.0  # row sums first: rounding grows with the row length, not the point count
-                ny = 0.0
+                nxy = 0.0
+                nyy = 0.0
                 for ky in range(math.ceil(py - ry), math.floor(py + ry) + 1):
                     dy = py - ky
                     r = math.sqrt(dx * dx + dy * dy)
                     v, dv = wdw(r / a)
                     my += v
-                    ny += dv * (dx / r if r > 0.0 else e[0])
+                    if r > 0.0:
+                        nxy += dv * (dx / r)
+                        nyy += dv * (dy / r)
+                    else:  # the limit s -> 0+ along e: grad w(|x|) -> w'(0+) e
+                        nxy += dv * e[0]
+                        nyy += dv * e[1]
                 m += my
-                n += ny
+                nx += nxy
+                ny += nyy
             M[i, j] = m / (a * a)
-            N[i, j] = n / (a * a)
+            N[i, j, 0] = nx / (a * a)
+            N[i, j, 1] = ny / (a * a)
 
 
 def _sums_3d(wdw, s, alpha, reach, e, M, N):
@@ -91,29 +103,48 @@ def _sums_3d(wdw, s, alpha, reach, e, M, N):
             py = s[i] * e[1]
             pz = s[i] * e[2]
             m = 0.0
-            n = 0.0
+            nx = 0.0
+            ny = 0.0
+            nz = 0.0
             for kx in range(math.ceil(px - rr), math.floor(px + rr) + 1):
                 dx = px - kx
                 ry = math.sqrt(max(rr * rr - dx * dx, 0.0))
                 my = 0.0  # plane and row sums first (see _sums_2d)
-                ny = 0.0
+                nxy = 0.0
+                nyy = 0.0
+                nzy = 0.0
                 for ky in range(math.ceil(py - ry), math.floor(py + ry) + 1):
                     dy = py - ky
                     rz = math.sqrt(max(ry * ry - dy * dy, 0.0))
                     mz = 0.0
-                    nz = 0.0
+                    nxz = 0.0
+                    nyz = 0.0
+                    nzz = 0.0
                     for kz in range(math.ceil(pz - rz), math.floor(pz + rz) + 1):
                         dz = pz - kz
                         r = math.sqrt(dx * dx + dy * dy + dz * dz)
                         v, dv = wdw(r / a)
                         mz += v
-                        nz += dv * (dx / r if r > 0.0 else e[0])
+                        if r > 0.0:
+                            nxz += dv * (dx / r)
+                            nyz += dv * (dy / r)
+                            nzz += dv * (dz / r)
+                        else:  # the limit s -> 0+ along e (see _sums_2d)
+                            nxz += dv * e[0]
+                            nyz += dv * e[1]
+                            nzz += dv * e[2]
                     my += mz
-                    ny += nz
+                    nxy += nxz
+                    nyy += nyz
+                    nzy += nzz
                 m += my
-                n += ny
+                nx += nxy
+                ny += nyy
+                nz += nzy
             M[i, j] = m / (a * a * a)
-            N[i, j] = n / (a * a * a)
+            N[i, j, 0] = nx / (a * a * a)
+            N[i, j, 1] = ny / (a * a * a)
+            N[i, j, 2] = nz / (a * a * a)
 
 
 _LOOPS = {1: _sums_1d, 2: _sums_2d, 3: _sums_3d}
@@ -154,8 +185,18 @@ def direction_vector(direction, dim: int) -> np.ndarray:
     return e
 
 
-def lattice_sums(nk, s, alpha, direction=None, q_cut: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """M and N (arrays len(s) x len(alpha)) for a :class:`~kernelsym.numeric.codegen.NumericKernel`."""
+def lattice_sums(nk, s, alpha, direction=None, q_cut: float | None = None, vector: bool = False):
+    """M and N (arrays len(s) x len(alpha)) for a :class:`~kernelsym.numeric.codegen.NumericKernel`.
+
+    N is the component along the offset direction e of the vector h grad<1>; with ``vector``
+    the whole vector comes third, an array len(s) x len(alpha) x dim.
+    """
+    M, N_vec, e = _sums(nk, s, alpha, direction, q_cut)
+    N = N_vec @ e[:nk.dim]
+    return (M, N, N_vec) if vector else (M, N)
+
+
+def _sums(nk, s, alpha, direction, q_cut):
     s = np.ascontiguousarray(s, dtype=np.float64)
     alpha = np.ascontiguousarray(alpha, dtype=np.float64)
     if alpha.size and not np.all(alpha > 0):
@@ -165,16 +206,18 @@ def lattice_sums(nk, s, alpha, direction=None, q_cut: float | None = None) -> tu
     if reach.size and reach.max() > _MAX_REACH[nk.dim]:
         raise KernelError(f"kernel {nk.kernel_id!r} reaches {reach.max():g} particle spacings: too far for a "
                           f"{nk.dim}D lattice sum (at most {_MAX_REACH[nk.dim]:g}); use a smaller alpha")
+    e = direction_vector(direction, nk.dim)
     M = np.empty((s.size, alpha.size))
-    N = np.empty((s.size, alpha.size))
-    _loop(nk.dim)(nk.wdw, s, alpha, reach, direction_vector(direction, nk.dim), M, N)
-    return M, N
+    N_vec = np.zeros((s.size, alpha.size, 3))
+    _loop(nk.dim)(nk.wdw, s, alpha, reach, e, M, N_vec)
+    return M, N_vec[:, :, :nk.dim], e
 
 
-def reference_sums(w, dw, dim, s, alpha, q_cut, direction=None) -> tuple[np.ndarray, np.ndarray]:
+def reference_sums(w, dw, dim, s, alpha, q_cut, direction=None, vector: bool = False):
     """The same sums, vectorised numpy over the whole cube of lattice points (slow, obviously correct).
 
     ``w`` and ``dw`` are numpy-vectorised callables (e.g. SymPy ``lambdify(q, ..., "numpy")``).
+    N is the component along e; with ``vector`` the vector (len(s) x len(alpha) x dim) comes third.
     """
     s = np.asarray(s, dtype=float)[:, None, None]
     alpha = np.asarray(alpha, dtype=float)[None, :, None]
@@ -185,7 +228,8 @@ def reference_sums(w, dw, dim, s, alpha, q_cut, direction=None) -> tuple[np.ndar
     d = [s * e[c] - k[None, None, :, c] for c in range(dim)]
     r = np.sqrt(sum(dc**2 for dc in d))
     inside = r < q_cut * alpha
-    x = np.where(r > 0, d[0] / np.where(r > 0, r, 1.0), e[0])
     M = np.sum(np.where(inside, w(r / alpha), 0.0), axis=-1) / alpha[..., 0] ** dim
-    N = np.sum(np.where(inside, dw(r / alpha) * x, 0.0), axis=-1) / alpha[..., 0] ** dim
-    return M, N
+    N_vec = np.stack([np.sum(np.where(inside, dw(r / alpha) * np.where(r > 0, d[c] / np.where(r > 0, r, 1.0), e[c]),
+                                      0.0), axis=-1) for c in range(dim)], axis=-1) / alpha[..., 0, None] ** dim
+    N = N_vec @ e[:dim]
+    return (M, N, N_vec) if vector else (M, N)
