@@ -101,7 +101,7 @@ def run_shocktube(kernel, *, particles: int = 400, h: float | None = None, dt: f
         Number of steps; default round(t_end / dt).
     visc_alpha, visc_beta : float
         Monaghan's viscosity coefficients a, b (Pi_ij).
-    boundary : {"ghost", "none"}, placement : {"cell", "edge"}
+    boundary : {"ghost", "none"}, placement : {"cell", "edge", "liu"}
         End treatment and particle placement (see :mod:`sph.scenes.shocktube`).
     backend : {"numba", "reference"}
     cutoff : float, optional
@@ -134,6 +134,52 @@ def run_shocktube(kernel, *, particles: int = 400, h: float | None = None, dt: f
     return _run(kernel, nk, cut, physics, params, steps, backend, window, threads, t0)
 
 
+def scene_criteria(nk, params: dict) -> dict:
+    """Criteria 1 and 3 at the scene's own alpha = h/d of each side (the paper's grid stops at alpha = 1.5).
+
+    ``{"left"|"right": {"alpha", "M", "N", "N_u"}}``: M = M(0, alpha), the density a particle of the
+    undisturbed lattice gets from Eq. (13) over the exact one (rho_a = (m/d) M(0, alpha)); N = the N(u/d, alpha)
+    of largest |N| over u/d in [0, 1/2] (step 1/100), at u/d = N_u. The lattice sums use the untruncated kernel
+    (for an infinite one the solver's cut-off loses ``lost_mass_fraction`` more).
+    """
+    from kernelsym.numeric.criteria import _q_cut
+    from kernelsym.numeric.lattice import lattice_sums
+
+    _, _, d_left, d_right = scene.spacings(params)
+    u = np.linspace(0.0, 0.5, 51)
+    out = {}
+    for side, d in (("left", d_left), ("right", d_right)):
+        alpha = params["h"] / d
+        M, N = lattice_sums(nk, u, [alpha], None, _q_cut(nk))
+        worst = int(np.argmax(np.abs(N[:, 0])))
+        out[side] = {"alpha": alpha, "M": float(M[0, 0]), "N": float(N[worst, 0]), "N_u": float(u[worst])}
+    return out
+
+
+def _regions(x, rho, sol, t_end, h, window) -> dict:
+    """The density L1 split by region of the exact solution (:func:`sph.exact.norms.region_errors`)."""
+    from sph.exact.riemann import sample_profile
+
+    exact = sample_profile(sol, x, t_end)["density"]
+    return {"density": norms.region_errors(x, rho, exact, sol, t_end, h, window)}
+
+
+def _evidence(x, rho, v, pressure, m, e, sol, outcome, params, before, scale) -> dict | None:
+    """Evidence of (in)stability that does not hang on dt: the gas that should be at rest, and energy.
+
+    At the run's last time (the end time, or the failure step for an unstable run): velocity rms and
+    the undisturbed states where the exact gas is at rest (:func:`sph.exact.norms.rest_evidence`), and
+    the relative energy change (the ghosts' heat counted). None when a field is no longer finite.
+    """
+    if not all(np.all(np.isfinite(a)) for a in (x, rho, v, pressure, e)):
+        return None
+    t = outcome.steps * params["dt"]
+    rest = norms.rest_evidence(x, rho, v, pressure, sol, t, params["h"])
+    cons = norms.conservation(before, norms.totals(m, v, e), outcome.impulse, outcome.heat, scale)
+    return {"time": t, "velocity_rms_at_rest": rest["velocity_rms"], "energy_error": cons["energy"],
+            "undisturbed": {s: rest[s] for s in ("left", "right")}, "rest_bounds": rest["bounds"]}
+
+
 def _run(kernel, nk, cut, physics, params, steps, backend, window, threads, t0) -> ShockTubeResult:
     import numba
 
@@ -160,8 +206,8 @@ def _run(kernel, nk, cut, physics, params, steps, backend, window, threads, t0) 
     t_end = steps * params["dt"]
     ok = outcome.failure is None
     fields = {"density": rho, "pressure": pressure, "velocity": v, "energy": e}
-    errors = norms.error_norms(x, fields, sol, t_end, window) if ok else \
-        {f: {"L1": None, "L2": None, "Linf": None} for f in norms.FIELDS}
+    errors = norms.error_norms(x, fields, sol, t_end, window, volume=m / rho) if ok else \
+        {f: dict(norms.EMPTY) for f in norms.FIELDS}
     scale = float(np.sum(p.m[real] * np.where(x < 0, math.sqrt(params["gamma"] * left[2] / left[0]),
                                               math.sqrt(params["gamma"] * right[2] / right[0]))))
     conservation = norms.conservation(before, norms.totals(m, v, e), outcome.impulse, outcome.heat, scale) \
@@ -178,5 +224,8 @@ def _run(kernel, nk, cut, physics, params, steps, backend, window, threads, t0) 
         "name": kernel.name, "backend": backend, "boundary": params["boundary"], "placement": params["placement"],
         "cutoff": cut, "lost_mass_fraction": lost_mass(nk, cut), "visc_alpha": physics.alpha,
         "visc_beta": physics.beta, "window": list(window), "threads": threads,
+        "regions": _regions(x, rho, sol, t_end, params["h"], window) if ok else None,
+        "evidence": _evidence(x, rho, v, pressure, m, e, sol, outcome, params, before, scale),
+        "scene_criteria": scene_criteria(nk, params),
     }
     return ShockTubeResult(summary, sol, x, rho, v, pressure, e)

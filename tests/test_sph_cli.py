@@ -31,8 +31,19 @@ def test_unstable_run_exits_3_and_still_writes_json(tmp_path, capsys):
     assert main(["shocktube", "--dt", "0.05", "--steps", "20", "--json", str(path)]) == 3
     data = json.loads(path.read_text())
     assert data["status"] == "unstable" and data["failure"]["step"] >= 1
-    assert data["errors"]["density"] == {"L1": None, "L2": None, "Linf": None}
+    assert data["errors"]["density"] == {"L1": None, "L2": None, "Linf": None, "L1_volume": None}
     assert "UNSTABLE" in capsys.readouterr().out
+
+
+def test_shocktube_json_has_placement_regions_evidence_and_scene_criteria(tmp_path):
+    path = tmp_path / "run.json"
+    assert main(["shocktube", "--kernel", "quadric-1", "--placement", "liu", "--json", str(path)]) == 0
+    data = json.loads(path.read_text())
+    assert data["placement"] == "liu" and data["errors"]["density"]["L1_volume"] > 0
+    assert set(data["regions"]["density"]) == {"left_state", "rarefaction", "plateau_contact", "shock", "right_state"}
+    assert set(data["scene_criteria"]) == {"left", "right"}
+    assert set(data["scene_criteria"]["right"]) >= {"alpha", "M", "N"} and data["scene_criteria"]["right"]["M"] == 1.03125
+    assert set(data["evidence"]) >= {"velocity_rms_at_rest", "energy_error", "undisturbed"}
 
 
 @pytest.mark.parametrize("argv", [

@@ -45,7 +45,7 @@ def test_json_layout_is_pinned_and_finite():
     s = run().to_json()
     assert list(s)[: len(PINNED)] == PINNED
     assert set(s["errors"]) == {"density", "pressure", "velocity", "energy"}
-    assert all(set(v) == {"L1", "L2", "Linf"} for v in s["errors"].values())
+    assert all(set(v) == {"L1", "L2", "Linf", "L1_volume"} for v in s["errors"].values())
     assert set(s["exact"]) == {"p_star", "u_star", "rho_star_left", "rho_star_right", "shock_speed",
                                "shock_position"}
     assert set(s["conservation"]) == {"mass", "momentum", "energy"}
@@ -59,7 +59,7 @@ def test_norms_use_the_exact_riemann_solution():
     assert r.to_json()["exact"]["p_star"] == pytest.approx(sol.p_star, rel=1e-15)
     exact = sample_profile(sol, r.x, 0.15)
     zero = norms.error_norms(r.x, exact, sol, 0.15)
-    assert all(v == {"L1": 0.0, "L2": 0.0, "Linf": 0.0} for v in zero.values())
+    assert all(v == {"L1": 0.0, "L2": 0.0, "Linf": 0.0, "L1_volume": None} for v in zero.values())
     inside = (r.x >= -0.4) & (r.x <= 0.4)
     assert r.to_json()["errors"]["density"]["L1"] == pytest.approx(np.mean(np.abs(r.rho - exact["density"])[inside]))
     # on the exact profile, the shock is found within the sampling spacing
@@ -148,3 +148,93 @@ def test_run_is_usable_from_a_worker_process():
     here = run_shocktube(kernel, steps=3)
     assert errors == here.to_json()["errors"] and np.array_equal(rho, here.rho)
     assert pickle.loads(pickle.dumps(here)).to_json() == here.to_json()
+
+
+def test_volume_weighted_L1_is_the_m_over_rho_mean():
+    r = run()
+    exact = sample_profile(r.solution, r.x, 0.15)["density"]
+    inside = (r.x >= -0.4) & (r.x <= 0.4)
+    vol = 0.001875 / r.rho[inside]
+    by_hand = float(np.sum(vol * np.abs(r.rho[inside] - exact[inside])) / np.sum(vol))
+    s = r.to_json()["errors"]["density"]
+    assert s["L1_volume"] == pytest.approx(by_hand, rel=1e-13)
+    assert s["L1_volume"] != pytest.approx(s["L1"], rel=1e-2)  # measured 1.114e-2 against 9.858e-3
+
+
+def test_density_L1_by_region_adds_up_and_follows_the_waves():
+    r = run()
+    s = r.to_json()
+    regions = s["regions"]["density"]
+    assert list(regions) == ["left_state", "rarefaction", "plateau_contact", "shock", "right_state"]
+    assert sum(v["L1"] for v in regions.values()) == pytest.approx(s["errors"]["density"]["L1"], rel=1e-12)
+    assert sum(v["count"] for v in regions.values()) == int(np.sum((r.x >= -0.4) & (r.x <= 0.4)))
+    sol, h = r.solution, 0.015
+    assert regions["rarefaction"]["lo"] == pytest.approx(sol.head_left * 0.15)
+    assert regions["rarefaction"]["hi"] == pytest.approx(sol.tail_left * 0.15)
+    assert regions["shock"]["lo"] == pytest.approx(sol.shock_speed * 0.15 - 3 * h)
+    assert regions["shock"]["hi"] == pytest.approx(sol.shock_speed * 0.15 + 3 * h)
+
+
+def _exact_M0(w, alpha):
+    """M(0, alpha) = (1/alpha) sum_k w(|k|/alpha), in exact fractions (independent of the lattice code)."""
+    from fractions import Fraction
+
+    alpha = Fraction(alpha)
+    total, k = w(Fraction(0)), 1
+    while Fraction(k) / alpha < 2:
+        total += 2 * w(Fraction(k) / alpha)
+        k += 1
+    return total / alpha
+
+
+def test_scene_criteria_of_quadric_1_are_exact():
+    """Quadric 1, w = 3 (2 - q)^2 / 16: M(0, 2) = 33/32 (right, h/d = 2) and M(0, 8) = 513/512 (left, h/d = 8)."""
+    from fractions import Fraction
+
+    quadric = lambda q: Fraction(3, 16) * (2 - q) ** 2  # noqa: E731
+    assert _exact_M0(quadric, 2) == Fraction(33, 32) and _exact_M0(quadric, 8) == Fraction(513, 512)
+    s = run_shocktube("quadric-1", threads=1).to_json()
+    sc = s["scene_criteria"]
+    assert sc["left"]["alpha"] == pytest.approx(8.0, rel=1e-14) and sc["right"]["alpha"] == pytest.approx(2.0, rel=1e-14)
+    assert sc["right"]["M"] == pytest.approx(33 / 32, rel=1e-14) and sc["left"]["M"] == pytest.approx(513 / 512, rel=1e-14)
+    # N is worst at u = 0: w'(0+)/alpha = -(3/4)/alpha (criterion 2 fails)
+    assert sc["right"]["N"] == pytest.approx(-0.375, rel=1e-13) and sc["right"]["N_u"] == 0.0
+    # the undisturbed right state sits high by about M(0, 2) - 1 = 3.1 % (measured 3.3 %)
+    right = s["evidence"]["undisturbed"]["right"]
+    assert 0.025 < right["density_error"] < 0.04
+    b = run().to_json()["scene_criteria"]  # the B-spline is a partition of unity at integer alpha
+    assert abs(b["left"]["M"] - 1) < 1e-14 and abs(b["right"]["M"] - 1) < 1e-14
+
+
+def test_gas_at_rest_separates_quadric_2_from_the_b_spline():
+    """Evidence independent of dt: velocity noise where the exact gas is at rest, energy error, undisturbed states.
+
+    Measured at the scene's dt: B-spline rms 8.8e-4, energy -1.8e-6; Quadric 2 rms 0.22, energy +1.3e-2, right -20 %.
+    """
+    b = run().to_json()["evidence"]
+    q2 = run_shocktube("quadric-2", threads=1).to_json()["evidence"]
+    assert b["velocity_rms_at_rest"] < 2e-3 and abs(b["energy_error"]) < 1e-5
+    assert q2["velocity_rms_at_rest"] > 50 * b["velocity_rms_at_rest"]
+    assert abs(q2["energy_error"]) > 1000 * abs(b["energy_error"])
+    assert q2["undisturbed"]["right"]["density_error"] < -0.1
+    assert abs(b["undisturbed"]["left"]["density_error"]) < 1e-3
+
+
+def test_liu_placement_b_spline_against_a_hand_built_reference_run():
+    """--placement liu: left at -0.6 + i d_L (i = 0..319), right at i d_R (i = 1..80).
+
+    The density L1 of the numba run equals the all-pairs reference backend's (another implementation of the
+    same equations) and differs from the cell-centred layout's (measured 9.564e-3 against 9.858e-3).
+    """
+    from sph.scenes import shocktube as scene
+
+    params = scene.scaled({"placement": "liu"})
+    p = scene.init_particles(params, cut=2.0)
+    xs = p.x[p.real]
+    assert np.allclose(xs[:320], -0.6 + 0.001875 * np.arange(320), rtol=0, atol=1e-15)
+    assert np.allclose(xs[320:], 0.0075 * np.arange(1, 81), rtol=0, atol=1e-15)
+    fast = run(placement="liu").to_json()["errors"]["density"]["L1"]
+    slow = run_shocktube("b-spline", placement="liu", backend="reference").to_json()["errors"]["density"]["L1"]
+    assert fast == pytest.approx(slow, rel=1e-10)
+    assert fast == pytest.approx(9.564e-3, abs=5e-6)
+    assert abs(fast - run().to_json()["errors"]["density"]["L1"]) > 2e-4

@@ -74,7 +74,7 @@ def test_cli_stability_json_keys(tmp_path, capsys):
 
 def _fake_runs(monkeypatch, stable):
     """Replace the solver by ``stable(C)``: the scan's logic on exact, made-up stability sets."""
-    def fake(kernel, courant, dt, steps, particles):
+    def fake(kernel, courant, dt, steps, particles, placement="cell"):
         ok = stable(courant)
         failure = None if ok else {"step": 1, "time": dt, "particle": 0, "reason": "energy <= 0"}
         return {"courant": courant, "dt": dt, "steps": steps, "status": "ok" if ok else "unstable",

@@ -195,3 +195,17 @@ def test_cli_shocktube_target_error_measures_a_sweep_when_none_is_given(monkeypa
     assert data["kernel"] == "b-spline" and data["particles"] == 800 and data["errors"]["density"]["L1"] <= 0.0052
     assert data["errors"]["density"]["L1"] == data["choice"]["swept_L1_density"]
     assert "[4/4]" in captured.err
+
+
+def test_region_orders_and_local_orders_from_exact_power_laws():
+    """A region whose share stops shrinking has order 0; the others keep theirs; local orders between N."""
+    ns = [400, 800, 1600]
+    runs = [{**_row("a", n, 1.0, 2 * n**-1.0 + 1e-4), "regions": {"rarefaction": 1e-4 + 0 * n, "shock": 2 * n**-1.0}}
+            for n in ns]
+    [series] = sweep.summarise(runs)["convergence"]
+    assert series["region_orders"]["shock"] == pytest.approx(1.0, abs=1e-12)
+    assert series["region_orders"]["rarefaction"] == pytest.approx(0.0, abs=1e-12)
+    assert series["regions"]["shock"] == [2 / 400, 2 / 800, 2 / 1600]
+    e = [2 * n**-1.0 + 1e-4 for n in ns]
+    assert series["local_order"] == pytest.approx([math.log(e[0] / e[1]) / math.log(2), math.log(e[1] / e[2]) / math.log(2)])
+    assert series["local_order"][1] < series["local_order"][0]  # the stall shows in the local order

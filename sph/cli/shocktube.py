@@ -35,8 +35,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--visc-beta", type=float, default=1.0, metavar="B", help="viscosity beta (default 1)")
     parser.add_argument("--boundary", choices=("ghost", "none"), default="ghost",
                         help="fixed ghost particles beyond the ends (default), or none")
-    parser.add_argument("--placement", choices=("cell", "edge"), default="cell",
-                        help="particles at cell centres (default) or the left column ending at x = 0")
+    from sph.cli.sweep import add_placement_argument
+
+    add_placement_argument(parser)
     parser.add_argument("--backend", choices=("numba", "reference"), default="numba",
                         help="numba pair loops (default) or the numpy all-pairs reference (small N)")
     parser.add_argument("--cutoff", type=float, metavar="C",
@@ -100,14 +101,30 @@ def summary_text(s: dict) -> str:
         f = s["failure"]
         lines.append(f"status: UNSTABLE at step {f['step']} (t = {f['time']:g}), particle {f['particle']}: "
                      f"{f['reason']}")
-    rows = [[f, _num(s["errors"][f]["L1"]), _num(s["errors"][f]["L2"]), _num(s["errors"][f]["Linf"])] for f in FIELDS]
-    lines += [f"errors in [{s['window'][0]:g}, {s['window'][1]:g}]:", table(rows, ["field", "L1", "L2", "Linf"])]
+    rows = [[f, _num(s["errors"][f]["L1"]), _num(s["errors"][f].get("L1_volume")), _num(s["errors"][f]["L2"]),
+             _num(s["errors"][f]["Linf"])] for f in FIELDS]
+    lines += [f"errors in [{s['window'][0]:g}, {s['window'][1]:g}] (L1: particle mean; L1 vol: weighted by m/rho):",
+              table(rows, ["field", "L1", "L1 vol", "L2", "Linf"])]
+    if s.get("regions"):
+        parts = [f"{name} {_num(r['L1'], '.2e')}" for name, r in s["regions"]["density"].items()]
+        lines.append("density L1 by region (shares of L1): " + ", ".join(parts))
     exact = s["exact"]
     lines.append(f"shock position {_num(s['shock_position'], '.4f')} (exact {_num(exact['shock_position'], '.4f')}), "
                  f"p* = {exact['p_star']:.5f}, u* = {exact['u_star']:.5f}")
     c = s["conservation"]
     lines.append(f"conservation (relative): mass {_num(c['mass'], '.1e')}, momentum {_num(c['momentum'], '.1e')}, "
                  f"energy {_num(c['energy'], '.1e')}")
+    ev = s.get("evidence")
+    if ev:
+        und = ev["undisturbed"]
+        lines.append(f"gas at rest (t = {ev['time']:g}): velocity rms {_num(ev['velocity_rms_at_rest'], '.2e')}; "
+                     f"undisturbed density error left {_num(und['left']['density_error'], '+.2e')}, right "
+                     f"{_num(und['right']['density_error'], '+.2e')}; energy change {_num(ev['energy_error'], '+.1e')}")
+    sc = s.get("scene_criteria")
+    if sc:
+        lines.append("criteria at the scene's alpha: " + "; ".join(
+            f"{side} alpha = {c['alpha']:g}: M(0) = {c['M']:.6g}, worst N = {c['N']:+.3g} at u/d = {c['N_u']:g}"
+            for side, c in sc.items()))
     t = s["timing"]
     lines.append(f"timing: compile {t['compile_s']:.2f} s, run {t['run_s']:.4f} s, {t['pairs']} pairs, "
                  f"{_num(t['ns_per_pair'], '.1f')} ns/pair, {s['threads']} thread(s)")

@@ -49,7 +49,7 @@ def _human(data: dict) -> str:
 def run(args) -> int:
     from sph.studies.stability import stability
 
-    data = stability(kernels_from(args, DEFAULT))
+    data = stability(kernels_from(args, DEFAULT), placement=args.placement)
     from sph import charts
 
     return finish_study(args, data, "stability", charts.stability, _human)

@@ -34,6 +34,16 @@ def kernels_from(args, default) -> list:
     return kernels
 
 
+def add_placement_argument(parser) -> None:
+    """``--placement {cell,edge,liu}`` of the shock-tube scene (:mod:`sph.scenes.shocktube`)."""
+    from sph.scenes.shocktube import PLACEMENTS
+
+    parser.add_argument("--placement", choices=PLACEMENTS, default="cell",
+                        help="particle layout: cell centres (default); edge (the left column ends at x = 0); liu "
+                             "(Liu & Liu's code, the paper's set-up: left at -0.6 + i d_L, i = 0..319, right at "
+                             "i d_R, i = 1..80)")
+
+
 def add_study_arguments(parser, name: str, default: str) -> None:
     """The options of a per-kernel study (``sph stability``, ``sph predict``): kernels, JSON, --out DIR."""
     from kernelsym.cli.common import add_json_argument, add_kernel_arguments
@@ -42,6 +52,8 @@ def add_study_arguments(parser, name: str, default: str) -> None:
     add_kernel_arguments(parser, many=False)
     add_json_argument(parser)
     parser.add_argument("--out", metavar="DIR", help=f"write {name}.json and {name}.png there")
+    if name == "stability":
+        add_placement_argument(parser)
 
 
 def finish_study(args, data: dict, name: str, draw, human) -> int:
@@ -67,6 +79,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--particles", metavar="N,N,...", default=",".join(map(str, PARTICLES)),
                         help="particle counts, multiples of 5 (default %(default)s)")
     parser.add_argument("--dt", metavar="DT,...", help="fixed time steps to sweep (default: the scene's 0.003 x 400/N)")
+    add_placement_argument(parser)
     parser.add_argument("--out", metavar="DIR", help="write sweep.json, sweep.csv, accuracy-cost.png, convergence.png")
     add_json_argument(parser)
     parser.add_argument("--workers", metavar="K", type=int, help="worker processes (default: all CPUs; 1 = in-process)")
@@ -97,9 +110,23 @@ def _human(data: dict) -> str:
     lines = [table(rows, ["kernel", "N", "dt", "status", "L1 density", "wall s"]), "",
              "convergence order p (L1 ~ N^-p, least squares): "
              + ", ".join(f"{k} {v:.3f}" for k, v in data["convergence_order"].items()),
+             *_region_lines(data),
              "Pareto front (by time): " + ", ".join(f"{p['kernel']} N={p['particles']}" for p in data["pareto"]),
              f"({data['timing']})"]
     return "\n".join(lines)
+
+
+def _region_lines(data: dict) -> list[str]:
+    """Per series: the local orders between neighbouring N and the fitted order of each region's L1 share."""
+    lines = []
+    for s in data["convergence"]:
+        if not s.get("region_orders"):
+            continue
+        local = ", ".join(f"{p:.2f}" for p in s["local_order"])
+        regions = ", ".join(f"{n} {'-' if p is None else f'{p:.2f}'}" for n, p in s["region_orders"].items())
+        dt = "" if s["dt"] is None else f" dt={s['dt']:g}"
+        lines.append(f"  {s['kernel']}{dt}: local orders [{local}]; order by region: {regions}")
+    return lines
 
 
 def write_outputs(data: dict, out: str) -> None:
@@ -130,7 +157,7 @@ def run(args) -> int:
     dts = comma_list(args.dt, "dt", float) if args.dt else [None]
     for dt in dts:
         scaled({"dt": dt})
-    tasks = plan(kernels, particles, dts)
+    tasks = plan(kernels, particles, dts, args.placement)
     data = sweep(tasks, workers=args.workers, scheduler=args.scheduler, on_result=progress(len(tasks), args.quiet))
     if args.out:
         write_outputs(data, args.out)

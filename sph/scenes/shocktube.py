@@ -20,6 +20,10 @@ treated. Choices (``placement`` and ``boundary`` parameters):
   cells m/rho tile [-0.6, 0.6] exactly and the interface is at x = 0 on the nose.
   ``placement="edge"``: x = -0.6 + (i + 1) d_L (the left column ends at x = 0, which
   belongs to the left state as the paper's x <= 0 says) and x = (i + 1) d_R.
+  ``placement="liu"``: the layout of Liu & Liu's shock-tube code (the book the paper's
+  set-up follows): x = -0.6 + i d_L, i = 0..319 on the left (the column starts at -0.6 and
+  ends at -d_L) and x = i d_R, i = 1..80 on the right (it starts at d_R and ends at 0.6),
+  so the gap at the interface is d_R rather than (d_L + d_R)/2.
 * ``boundary="ghost"`` (default): beyond each end, ceil(c h / d) + 1 layers of fixed
   ghost particles (c the kernel's cut radius) continue the lattice with the initial
   state; they are never moved nor updated, and enter the density and forces of the real
@@ -46,7 +50,9 @@ PARAMS = {
 }  # fmt: skip
 """The paper's scene; ``mass``, ``h`` and ``dt`` are the values at 400 particles."""
 
-PLACEMENTS = ("cell", "edge")
+PLACEMENTS = ("cell", "edge", "liu")
+#: (left, right) offsets of the first particle from each column's start, in spacings
+OFFSETS = {"cell": (0.5, 0.5), "edge": (1.0, 1.0), "liu": (0.0, 1.0)}
 BOUNDARIES = ("ghost", "none")
 
 
@@ -84,9 +90,9 @@ def init_particles(params: dict, cut: float) -> Particles:
     The ideal-gas state of each side is rho, v = 0 and e; p = (gamma - 1) rho e.
     """
     n_left, n_right, d_left, d_right = spacings(params)
-    offset = 0.5 if params["placement"] == "cell" else 1.0
-    x_left = params["x_min"] + (np.arange(n_left) + offset) * d_left
-    x_right = (np.arange(n_right) + offset) * d_right
+    off_left, off_right = OFFSETS[params["placement"]]
+    x_left = params["x_min"] + (np.arange(n_left) + off_left) * d_left
+    x_right = (np.arange(n_right) + off_right) * d_right
     if params["boundary"] == "ghost":
         reach = cut * params["h"]
         g_left, g_right = (math.ceil(reach / d) + 1 for d in (d_left, d_right))

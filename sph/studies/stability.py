@@ -52,18 +52,18 @@ def time_step(courant: float, particles: int = 400, t_end: float = T_END) -> tup
     return dt, max(1, round(t_end / dt))
 
 
-def _run(kernel, courant: float, dt: float, steps: int, particles: int) -> dict:
+def _run(kernel, courant: float, dt: float, steps: int, particles: int, placement: str = "cell") -> dict:
     from sph.run import run_shocktube
 
-    s = run_shocktube(kernel, particles=particles, dt=dt, steps=steps).to_json()
+    s = run_shocktube(kernel, particles=particles, dt=dt, steps=steps, placement=placement).to_json()
     return {"courant": courant, "dt": dt, "steps": steps, "status": s["status"], "failure": s["failure"],
             "L1_density": s["errors"]["density"]["L1"]}
 
 
-def courant_run(kernel, courant: float, particles: int = 400, t_end: float = T_END) -> dict:
+def courant_run(kernel, courant: float, particles: int = 400, t_end: float = T_END, placement: str = "cell") -> dict:
     """One run at Courant number ``courant``: {"courant", "dt", "steps", "status", "failure", "L1_density"}."""
     dt, steps = time_step(courant, particles, t_end)
-    return _run(kernel, courant, dt, steps, particles)
+    return _run(kernel, courant, dt, steps, particles, placement)
 
 
 def scene_courant(particles: int = 400) -> float:
@@ -72,21 +72,22 @@ def scene_courant(particles: int = 400) -> float:
     return c_max(particles) * params["dt"] / params["h"]
 
 
-def scene_run(kernel, particles: int = 400, t_end: float = T_END) -> dict:
+def scene_run(kernel, particles: int = 400, t_end: float = T_END, placement: str = "cell") -> dict:
     """:func:`courant_run` at the scene's own dt (exactly the run of ``sph shocktube``), not dt(C)."""
     dt = scene.scaled({"particles": particles})["dt"]
-    return _run(kernel, scene_courant(particles), dt, max(1, round(t_end / dt)), particles)
+    return _run(kernel, scene_courant(particles), dt, max(1, round(t_end / dt)), particles, placement)
 
 
 def _stable(run: dict) -> bool:
     return run["status"] == "ok"
 
 
-def scan(kernel, grid=GRID, tol: float = TOL, particles: int = 400, t_end: float = T_END) -> dict:
+def scan(kernel, grid=GRID, tol: float = TOL, particles: int = 400, t_end: float = T_END,
+         placement: str = "cell") -> dict:
     """The grid scan, the bisection of the stability edge and the scene-dt check of one kernel (module doc)."""
     from sph.studies.sweep import kernel_id
 
-    runs = [courant_run(kernel, c, particles, t_end) for c in grid]
+    runs = [courant_run(kernel, c, particles, t_end, placement) for c in grid]
     first = next((i for i, r in enumerate(runs) if not _stable(r)), None)
     bisection = []
     if first is None:
@@ -97,13 +98,13 @@ def scan(kernel, grid=GRID, tol: float = TOL, particles: int = 400, t_end: float
         lo, hi, failure = runs[first - 1]["courant"], runs[first]["courant"], runs[first]["failure"]
         while hi - lo > tol:
             mid = round(0.5 * (lo + hi), 6)
-            run = courant_run(kernel, mid, particles, t_end)
+            run = courant_run(kernel, mid, particles, t_end, placement)
             bisection.append(run)
             if _stable(run):
                 lo = mid
             else:
                 hi, failure = mid, run["failure"]
-    at_scene = scene_run(kernel, particles, t_end)
+    at_scene = scene_run(kernel, particles, t_end, placement)
     stable_above = sorted(r["courant"] for r in (*runs, at_scene) if hi is not None and _stable(r)
                           and r["courant"] > hi)
     # grid and bisection runs below lo are stable by construction: only the scene run can fail there
@@ -129,12 +130,13 @@ def kernel_facts(kernel) -> dict:
             "criterion2": {"dw0": dw0, "satisfied": bool(exact.criterion2)}}
 
 
-def stability(kernels, grid=GRID, tol: float = TOL, particles: int = 400) -> dict:
-    """{"kernels": [scan and kernel_facts of each kernel], "grid", "tol", "t_end", "particles", "c_max"}."""
+def stability(kernels, grid=GRID, tol: float = TOL, particles: int = 400, placement: str = "cell") -> dict:
+    """{"kernels": [scan and kernel_facts of each kernel], "grid", "tol", "t_end", "particles", "placement",
+    "c_max", "scene_courant"}."""
     rows = []
     for k in kernels:
-        s, facts = scan(k, grid, tol, particles), kernel_facts(k)
+        s, facts = scan(k, grid, tol, particles, placement=placement), kernel_facts(k)
         head = {key: s.pop(key) for key in ("kernel", "max_stable_courant", "first_unstable_courant", "failure")}
         rows.append({**head, **facts, **s})
     return {"kernels": rows, "grid": list(grid), "tol": tol, "t_end": T_END, "particles": particles,
-            "c_max": c_max(particles), "scene_courant": scene_courant(particles)}
+            "placement": placement, "c_max": c_max(particles), "scene_courant": scene_courant(particles)}

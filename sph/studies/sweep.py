@@ -8,7 +8,10 @@ cache, is excluded). From the runs, pure functions derive
 * the **Pareto front** of (wall_s, L1_density): the runs that no other run beats on both
   (b dominates a when wall_b <= wall_a and L1_b <= L1_a, one of them strictly);
 * the **convergence order** per kernel: with the least-squares fit
-  log L1 = c + s log N, the order is p = -s (positive when the error falls with N).
+  log L1 = c + s log N, the order is p = -s (positive when the error falls with N); also per
+  region of the exact solution (``region_orders``: the density L1 share of the rarefaction fan,
+  the plateau and contact, the shock, :func:`sph.exact.norms.region_errors`) and the local order
+  between neighbouring N (``local_order``), which show where the convergence stalls.
 
 Runs that went unstable, or raised anything ("error", with the message), are recorded
 with their status and left out of the front and the fit. Runs are independent: they are
@@ -31,7 +34,7 @@ KERNELS = ("b-spline", "q-spline", "quartic")
 PARTICLES = (400, 800, 1600, 3200, 6400, 12800)
 TIMING = "wall_s is the solver's run_s: the time-step loop only; compiling or loading the kernel is excluded"
 COLUMNS = ("kernel", "particles", "dt", "dt_fixed", "steps", "courant", "status", "L1_density", "L2_density",
-           "Linf_density", "wall_s", "cpu_s", "compile_s", "threads", "message")
+           "Linf_density", "L1_volume_density", "placement", "wall_s", "cpu_s", "compile_s", "threads", "message")
 
 
 @dataclass(frozen=True)
@@ -46,6 +49,7 @@ class Task:
     particles: int
     dt: float | None = None
     threads: int | None = None
+    placement: str = "cell"
 
 
 def kernel_id(kernel) -> str:
@@ -53,9 +57,9 @@ def kernel_id(kernel) -> str:
     return kernel if isinstance(kernel, str) else kernel.id
 
 
-def plan(kernels, particles=PARTICLES, dts=(None,)) -> list[Task]:
-    """Every (kernel, N, dt) combination, kernels outermost."""
-    return [Task(k, n, dt) for k in kernels for dt in dts for n in particles]
+def plan(kernels, particles=PARTICLES, dts=(None,), placement: str = "cell") -> list[Task]:
+    """Every (kernel, N, dt) combination, kernels outermost, all with one particle ``placement``."""
+    return [Task(k, n, dt, placement=placement) for k in kernels for dt in dts for n in particles]
 
 
 def cost(task: Task) -> float:
@@ -69,7 +73,13 @@ def cost(task: Task) -> float:
 
 def _base(task: Task) -> dict:
     return {"kernel": kernel_id(task.kernel), "particles": task.particles, "dt": task.dt,
-            "dt_fixed": task.dt is not None}
+            "dt_fixed": task.dt is not None, "placement": task.placement}
+
+
+def _regions(summary: dict) -> dict | None:
+    """{region: density L1 share} of a finished run (None when unstable)."""
+    regions = summary.get("regions")
+    return None if not regions else {name: r["L1"] for name, r in regions["density"].items()}
 
 
 def record(task: Task, summary: dict) -> dict:
@@ -79,14 +89,15 @@ def record(task: Task, summary: dict) -> dict:
             "status": summary["status"], "L2_density": density["L2"], "Linf_density": density["Linf"],
             "steps": summary["steps"], "courant": summary["courant"], "compile_s": summary["timing"]["compile_s"],
             "cpu_s": summary["timing"].get("cpu_s"), "threads": summary.get("threads"), "failure": summary["failure"],
-            "message": None}
+            "message": None, "L1_volume_density": density.get("L1_volume"), "regions": _regions(summary)}
 
 
 def error_record(task: Task, exc: BaseException) -> dict:
     """The row of a run that raised: status "error" and the message."""
     return {**_base(task), "L1_density": None, "wall_s": None, "status": "error", "L2_density": None,
             "Linf_density": None, "steps": None, "courant": None, "compile_s": None, "cpu_s": None,
-            "threads": task.threads, "failure": None, "message": f"{type(exc).__name__}: {exc}"}
+            "threads": task.threads, "failure": None, "message": f"{type(exc).__name__}: {exc}",
+            "L1_volume_density": None, "regions": None}
 
 
 def run_task(task: Task) -> dict:
@@ -94,7 +105,8 @@ def run_task(task: Task) -> dict:
     from sph.run import run_shocktube
 
     try:
-        result = run_shocktube(task.kernel, particles=task.particles, dt=task.dt, threads=task.threads)
+        result = run_shocktube(task.kernel, particles=task.particles, dt=task.dt, threads=task.threads,
+                               placement=task.placement)
         return record(task, result.to_json())
     except Exception as exc:  # anything: the sweep goes on
         return error_record(task, exc)
@@ -164,12 +176,31 @@ def convergence(runs: list[dict]) -> list[dict]:
     out = []
     for (kernel, dt), rows in series.items():
         rows = sorted(rows, key=lambda r: r["particles"])
-        fit = fit_order([r["particles"] for r in rows], [r["L1_density"] for r in rows])
-        out.append({"kernel": kernel, "dt": dt, "particles": [r["particles"] for r in rows],
+        ns = [r["particles"] for r in rows]
+        fit = fit_order(ns, [r["L1_density"] for r in rows])
+        out.append({"kernel": kernel, "dt": dt, "particles": ns,
                     "L1_density": [r["L1_density"] for r in rows], "wall_s": [r["wall_s"] for r in rows],
                     "order": fit and fit[0],
-                    "intercept": fit and fit[1]})
+                    "intercept": fit and fit[1], "local_order": local_orders(ns, [r["L1_density"] for r in rows]),
+                    **_by_region(rows)})
     return out
+
+
+def local_orders(particles, errors) -> list[float]:
+    """-log(e_{k+1}/e_k) / log(N_{k+1}/N_k) between neighbouring particle counts."""
+    return [float(-math.log(errors[k + 1] / errors[k]) / math.log(particles[k + 1] / particles[k]))
+            for k in range(len(particles) - 1)]
+
+
+def _by_region(rows: list[dict]) -> dict:
+    """Per region: the density L1 shares over N and their fitted order (None where a share is zero)."""
+    if not rows or any(r.get("regions") is None for r in rows):
+        return {"regions": None, "region_orders": None}
+    names = list(rows[0]["regions"])
+    shares = {n: [r["regions"][n] for r in rows] for n in names}
+    fits = {n: (fit_order([r["particles"] for r in rows], v) if all(x and x > 0 for x in v) else None)
+            for n, v in shares.items()}
+    return {"regions": shares, "region_orders": {n: f and f[0] for n, f in fits.items()}}
 
 
 def orders(series: list[dict]) -> dict:
