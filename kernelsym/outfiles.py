@@ -1,17 +1,35 @@
-"""Output files: deterministic JSON text and atomic writes.
+"""Output files: deterministic JSON text, atomic writes, output-path checks, generated files.
 
-The one place that knows how the toolkit writes a file, used by the generated-code cache,
-figures, the report and the CLIs: a file is written to a temporary name in its folder and
-renamed, so an interrupt never leaves it half written.
+The one place that knows how the toolkit writes a file, used by the generated-code cache, the pair
+loops, figures, the report and the CLIs:
+
+* :func:`write_atomic` writes to a temporary name in the target's folder, flushes it to disk
+  (``fsync``) and renames it over the target with :func:`os.replace`, so an interrupt or a crash
+  never leaves a half-written file. A symlink is written *through* (its target is replaced, the
+  link stays); a device or a FIFO (``/dev/stdout``, a named pipe) is written directly, never
+  replaced; a missing parent folder is an error, never created silently. The file keeps the
+  permissions of the file it replaces, else gets the usual ones (0666 less the umask).
+* :func:`check_target` says *before* any work whether a path can be written, so that a bad
+  ``--json``/``--plot``/``--out`` fails in a second instead of after the computation.
+* :func:`write_generated` and :func:`read_verified` are the writer and reader of generated source
+  files named by a digest of their own text (``..._<sha256 prefix>.py``): a file whose text does
+  not match its name (truncated, garbage, edited) is reported as absent, so it is regenerated,
+  never imported.
 """
 
 from __future__ import annotations
 
+import errno
+import hashlib
 import json
 import math
 import os
+import re
+import stat
 import tempfile
 from pathlib import Path
+
+from kernelsym.errors import KernelError
 
 
 def _clean(value):
@@ -38,20 +56,164 @@ def _umask() -> int:
     return mask
 
 
-def write_atomic(path: str | Path, data: str | bytes) -> None:
-    """Write ``data`` to ``path`` so that an interrupt never leaves it half written.
+def _resolved(path: Path) -> Path:
+    """The file a write to ``path`` lands in: a symlink's (final) target, else ``path`` itself."""
+    return Path(os.path.realpath(path)) if path.is_symlink() else path
 
-    The file gets the usual permissions (0666 less the umask), not mkstemp's 0600.
+
+def _fsync_dir(folder: Path) -> None:
+    """Make a rename in ``folder`` durable (best effort: not every file system allows it)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def write_atomic(path: str | Path, data: str | bytes) -> None:
+    """Write ``data`` (text as UTF-8, or bytes) to ``path`` so that an interrupt never leaves it half written.
+
+    Raises :class:`OSError` (``FileNotFoundError`` for a missing parent folder, ``IsADirectoryError``
+    for a folder) like :func:`open` does; the CLI turns it into a one-line error.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    binary = isinstance(data, bytes)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    raw = data if isinstance(data, bytes) else data.encode("utf-8")
+    target = _resolved(path)
     try:
-        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"encoding": "utf-8"})) as fh:
-            fh.write(data)
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
+        st = os.stat(target)
+    except FileNotFoundError:
+        st = None
+    if st is not None and stat.S_ISDIR(st.st_mode):
+        raise IsADirectoryError(errno.EISDIR, "is a folder, not a file", str(path))
+    if st is not None and not stat.S_ISREG(st.st_mode):  # device or FIFO: replacing it would break it
+        with open(target, "wb") as fh:
+            fh.write(raw)
+        return
+    folder = target.parent
+    if not folder.is_dir():
+        raise FileNotFoundError(errno.ENOENT, "the folder does not exist (create it first)", str(folder))
+    mode = stat.S_IMODE(st.st_mode) if st is not None else 0o666 & ~_umask()
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(raw)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, mode)
+        os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    _fsync_dir(folder)
+
+
+# -- checks before the work ---------------------------------------------------------------------
+
+def _probe(folder: Path, what: str) -> None:
+    """KernelError unless a file can be created in ``folder`` (tried: permission bits lie to root)."""
+    try:
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".kernelsym-probe-")
+    except OSError as exc:
+        raise KernelError(f"{what}: cannot write into the folder {str(folder)!r} ({exc.strerror or exc}): "
+                          "give a writable place") from None
+    os.close(fd)
+    os.unlink(tmp)
+
+
+def _existing_folder(folder: Path, what: str) -> None:
+    if not folder.exists():
+        raise KernelError(f"{what}: the folder {str(folder)!r} does not exist: create it first "
+                          "(missing folders are not created silently)")
+    if not folder.is_dir():
+        raise KernelError(f"{what}: {str(folder)!r} is not a folder")
+
+
+def check_target(path: str | Path, what: str, kind: str = "file", suffixes: tuple[str, ...] | None = None) -> Path:
+    """Check that ``path`` can be written (``kind`` "file") or written into (``kind`` "dir"), before any work.
+
+    ``what`` names the option in the message (e.g. ``"--plot 'out.xyz'"``); ``suffixes`` are the
+    allowed extensions of a file (lower case, with the dot). A file may be new (its folder must
+    exist and be writable), an existing regular file (replaced atomically), a symlink (its target
+    is checked) or a device/FIFO (written directly). A folder may exist (it must be writable) or
+    be new (its parent must exist and be writable; it is created when the results are written).
+    Returns the path; raises :class:`KernelError` with the reason otherwise.
+    """
+    path = Path(path)
+    if str(path) == "" or "\0" in str(path):
+        raise KernelError(f"{what}: give a file name")
+    if kind == "file":
+        if suffixes and path.suffix.lower() not in suffixes:
+            raise KernelError(f"{what}: the file name must end in {' or '.join(suffixes)}")
+        target = _resolved(path)
+        if target.is_dir():
+            raise KernelError(f"{what} is a folder: give a file name")
+        if target.exists():
+            if not target.is_file():  # device or FIFO: written directly
+                if not os.access(target, os.W_OK):
+                    raise KernelError(f"{what}: not writable")
+                return path
+            if not os.access(target, os.W_OK):
+                raise KernelError(f"{what}: the file exists and is not writable")
+        _existing_folder(target.parent, what)
+        _probe(target.parent, what)
+        return path
+    if kind != "dir":
+        raise ValueError(f"kind must be 'file' or 'dir', not {kind!r}")
+    if path.exists():
+        if not path.is_dir():
+            raise KernelError(f"{what} is a file: give a folder")
+        _probe(path, what)
+        return path
+    _existing_folder(path.parent if str(path.parent) else Path("."), what)
+    _probe(path.parent, what)
+    return path
+
+
+def make_folder(path: str | Path) -> Path:
+    """Create the output folder ``path`` (its parent must exist: nothing is created silently above it)."""
+    path = Path(path)
+    path.mkdir(exist_ok=True)
+    return path
+
+
+# -- generated files ------------------------------------------------------------------------------
+
+_DIGEST = re.compile(r"_([0-9a-f]{8,64})$")
+
+
+def digest(text: str) -> str:
+    """The SHA-256 hex digest of ``text`` (UTF-8): the key a generated file is named by."""
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def read_verified(path: str | Path) -> str | None:
+    """The text of the generated file ``path`` if it matches the digest in its name (``stem_<hex>``), else None.
+
+    None for a missing, unreadable, non-UTF-8, truncated or edited file: the caller regenerates it.
+    """
+    path = Path(path)
+    found = _DIGEST.search(path.stem)
+    if found is None:
+        raise ValueError(f"{path.name}: a generated file is named '..._<hex digest>'")
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except (OSError, UnicodeDecodeError):
+        return None
+    return text if digest(text).startswith(found.group(1)) else None
+
+
+def write_generated(path: str | Path, text: str) -> None:
+    """Write the generated ``text`` to ``path`` (named ``stem_<digest prefix>``) unless it is already there intact.
+
+    An intact file is never rewritten (numba's on-disk cache is keyed by the source file's time
+    stamp); a damaged one is replaced atomically.
+    """
+    path = Path(path)
+    if read_verified(path) == text:
+        return
+    write_atomic(path, text)

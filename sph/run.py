@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kernelsym.errors import KernelError
+from kernelsym.progress import waiting
 from sph.exact import norms
 from sph.scenes import shocktube as scene
 from sph.solver.backends import BACKENDS, Physics, make
@@ -187,7 +188,8 @@ def _run(kernel, nk, cut, physics, params, steps, backend, window, threads, t0) 
     numba.set_num_threads(threads)
     try:
         parallel = threads > 1
-        _warm_up(backend, nk, physics, params, parallel)
+        with waiting(f"compiling the pair loops for {kernel.id} (once; numba caches them on disk)"):
+            _warm_up(backend, nk, physics, params, parallel)
         compile_s = time.perf_counter() - t0
         p = scene.init_particles(params, cut)
         derivatives = make(backend, nk, physics, p.x.size, parallel)

@@ -90,7 +90,7 @@ def run(argv, capsys):
 
 def test_cli_json_lists_the_files_and_fixed_values(tmp_path, capsys):
     code, out, err = run(["q-spline", "--expr", QUADRATIC, "--support", "2", "--name", "a $b$ c", "--out",
-                          str(tmp_path), "--step", "0.25", "--alpha", "1.1", "--no-maps", "--json"], capsys)
+                          str(tmp_path), "--step", "0.25", "--alpha", "1.1", "--no-maps", "--json", "--quiet"], capsys)
     assert code == 0 and err == ""
     data = json.loads(out)
     assert data["fixed"]["fig2"] == {"alpha": 1.1} and data["fixed"]["fig3"] == {"alpha": 1.1}

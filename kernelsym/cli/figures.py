@@ -2,9 +2,16 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from kernelsym.cli.common import add_json_argument, add_kernel_arguments, emit_json, selected_kernels, table
+from kernelsym.cli.common import (
+    add_json_argument,
+    add_kernel_arguments,
+    add_output_argument,
+    emit_json,
+    make_folder,
+    progress,
+    selected_kernels,
+    table,
+)
 from kernelsym.errors import KernelError
 
 HELP = "Figs. 2-6 of the paper (M, N against u/d and alpha; l1, l2 bars) and M/N maps, as PNG and PDF"
@@ -12,7 +19,8 @@ HELP = "Figs. 2-6 of the paper (M, N against u/d and alpha; l1, l2 bars) and M/N
 
 def add_arguments(parser) -> None:
     add_kernel_arguments(parser, many=True)
-    parser.add_argument("--out", metavar="DIR", required=True, help="directory to write the figures into (required)")
+    add_output_argument(parser, "--out", kind="dir", required=True,
+                        help="folder to write the figures into (required; its parent must exist)")
     parser.add_argument("--alpha", metavar="A", type=float, default=None,
                         help="alpha = h/d of Figs. 2-3 (default 1.2; at 1 four kernels are exact and their lines "
                              "collapse)")
@@ -39,17 +47,6 @@ def parse_u(text: str | None):
     if len(values) not in (1, 2):
         raise KernelError(f"--u {text!r}: give one number in [0, 0.5], or two separated by a comma, e.g. --u 0,0.25")
     return check_u(values * 2 if len(values) == 1 else values)
-
-
-def _output_dir(text: str) -> Path:
-    out = Path(text)
-    if out.exists() and not out.is_dir():
-        raise KernelError(f"--out {text!r} is a file: give a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise KernelError(f"cannot create the directory --out {text!r}: {exc.strerror or exc}") from None
-    return out
 
 
 def fixed_values(alpha: float, u: tuple[float, float], step: float) -> dict:
@@ -79,11 +76,9 @@ def run(args) -> int:
     u = parse_u(args.u)
     g = grid(args.step)
     kernels = ordered(selected_kernels(args, default=tuple(k.id for k in TABLE1)))
-    out = _output_dir(args.out)
-    try:
-        files = paper_figures(kernels, out, alpha, u, g.step, maps=not args.no_maps)
-    except OSError as exc:
-        raise KernelError(f"cannot write the figures into {args.out!r}: {exc.strerror or exc}") from None
+    progress(f"figures: drawing Figs. 2-6{'' if args.no_maps else ' and the M/N maps'} of {len(kernels)} kernels")
+    out = make_folder(args.out)
+    files = paper_figures(kernels, out, alpha, u, g.step, maps=not args.no_maps)
     fixed = fixed_values(alpha, u, g.step)
     if args.json != "-":
         print(render(files, fixed))

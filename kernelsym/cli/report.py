@@ -11,7 +11,16 @@ from __future__ import annotations
 import argparse
 import sys
 
-from kernelsym.cli.common import EXIT_OK, add_json_argument, add_kernel_arguments, emit_json, fail, selected_kernels
+from kernelsym.cli.common import (
+    EXIT_OK,
+    add_json_argument,
+    add_kernel_arguments,
+    add_output_argument,
+    catalogue_ids,
+    emit_json,
+    progress,
+    selected_kernels,
+)
 from kernelsym.errors import KernelError
 
 HELP = "the LaTeX/PDF report: the paper's tables, figures and shock tube regenerated, its claims checked"
@@ -20,7 +29,8 @@ PAPER_SHOCKTUBE = ("q-spline", "quadric-1", "quadric-2", "quartic")
 
 def add_arguments(parser) -> None:
     add_kernel_arguments(parser, many=True)
-    parser.add_argument("--out", metavar="DIR", default="report", help="output directory (default: report)")
+    add_output_argument(parser, "--out", kind="dir", default="report",
+                        help="output folder (default: report; its parent must exist)")
     parser.add_argument("--shocktube", metavar="KERNEL,...",
                         help="kernels for the shock tube, comma-separated; 'table1' for the ten Table 1 kernels, "
                              "'none' for no shock tube (default: the paper's four among the selected kernels, and "
@@ -31,7 +41,6 @@ def add_arguments(parser) -> None:
                         help="compile report.pdf where LaTeX is installed (default: yes)")
     parser.add_argument("--figures", action=argparse.BooleanOptionalAction, default=True,
                         help="draw the figures (default: yes)")
-    parser.add_argument("--quiet", action="store_true", help="no progress on stderr (warnings still shown)")
     add_json_argument(parser)
 
 
@@ -40,7 +49,7 @@ def report_kernels(args) -> list:
     from kernelsym.catalogue import TABLE1
 
     kernels = selected_kernels(args, default=tuple(k.id for k in TABLE1))
-    if not args.kernels and not args.all:
+    if not catalogue_ids(args) and not args.all:
         ids = {k.id for k in kernels}
         clash = [k.id for k in TABLE1 if k.id in ids and k not in kernels]
         if clash:
@@ -78,17 +87,14 @@ def run(args) -> int:
     kernels = report_kernels(args)
     shock = shock_kernels(args.shocktube, kernels)
 
-    def progress(line: str) -> None:
-        print(f"report: {line}", file=sys.stderr, flush=True)
+    def say(line: str) -> None:
+        progress(f"report: {line}")
 
     def warn(line: str) -> None:
         print(line, file=sys.stderr, flush=True)
 
-    try:
-        files = make_report(kernels, shock, args.out, pdf=args.pdf, figures=args.figures, particles=args.particles,
-                            progress=None if args.quiet else progress, warn=warn)
-    except OSError as exc:
-        return fail(f"cannot write the report to {args.out!r}: {exc.strerror or exc}")
+    files = make_report(kernels, shock, args.out, pdf=args.pdf, figures=args.figures, particles=args.particles,
+                        progress=None if args.quiet else say, warn=warn)
     emit_json(files.data, args.json)
     if not args.quiet:
         pages = files.data.get("output", {}).get("pages")

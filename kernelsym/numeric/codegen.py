@@ -50,7 +50,7 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from kernelsym.errors import KernelError
 from kernelsym.kernel import Kernel
-from kernelsym.outfiles import write_atomic
+from kernelsym.outfiles import digest, read_verified, write_atomic, write_generated
 from kernelsym.symbols import q
 
 __all__ = ["NumericKernel", "cache_dir", "generate_source", "numeric"]
@@ -79,9 +79,43 @@ class NumericKernel:
     module_path: str
 
 
+def _usable(folder: Path) -> str | None:
+    """None when ``folder`` exists (created with its parents: it is the cache's own) and is writable, else why not."""
+    import tempfile
+
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=folder, prefix=".probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    return None
+
+
+@lru_cache(maxsize=8)
+def _cache_dir(configured: str) -> Path:
+    import tempfile
+    import warnings
+
+    folder = Path(configured) if configured else Path.home() / ".cache" / "kernelsym" / "codegen"
+    reason = _usable(folder)
+    if reason is None:
+        return folder
+    fallback = Path(tempfile.gettempdir()) / f"kernelsym-{os.getuid() if hasattr(os, 'getuid') else 'user'}" / "codegen"
+    if _usable(fallback) is not None:
+        raise KernelError(f"the code cache {str(folder)!r} is not usable ({reason}), nor is {str(fallback)!r}: "
+                          "set KERNELSYM_CACHE to a writable folder")
+    source = "KERNELSYM_CACHE" if configured else "the default code cache"
+    warnings.warn(f"{source} {str(folder)!r} is not a writable folder ({reason}): using {str(fallback)!r} "
+                  "(set KERNELSYM_CACHE to a writable folder)", stacklevel=3)
+    return fallback
+
+
 def cache_dir() -> Path:
-    """``$KERNELSYM_CACHE`` or ``~/.cache/kernelsym/codegen``."""
-    return Path(os.environ.get("KERNELSYM_CACHE") or Path.home() / ".cache" / "kernelsym" / "codegen")
+    """``$KERNELSYM_CACHE`` or ``~/.cache/kernelsym/codegen`` (created); a temporary folder, with a warning, when
+    that is a file or not writable; KernelError when neither works."""
+    return _cache_dir(os.environ.get("KERNELSYM_CACHE") or "")
 
 
 def _lit(value) -> str:
@@ -369,30 +403,59 @@ def _index_path(kernel: Kernel, dim: int) -> Path:
     return cache_dir() / "index" / f"{hashlib.sha256(key.encode()).hexdigest()[:24]}.txt"
 
 
-def _load(path: Path):
+def _load(path: Path, text: str):
+    """Import the generated module ``path`` from its verified ``text`` (not re-read, no stale bytecode)."""
     name = f"kernelsym_generated.{path.stem}"
     if name in sys.modules:
         return sys.modules[name]
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
-    spec.loader.exec_module(module)
+    try:
+        exec(compile(text, str(path), "exec"), module.__dict__)  # noqa: S102 - our own generated, verified source
+    except BaseException:
+        del sys.modules[name]
+        raise
     return module
 
 
-def _module_path(kernel: Kernel, dim: int) -> Path:
-    """The cached module file for (kernel, dim): found through the index, else generated."""
+def _indexed(index: Path, kernel: Kernel, dim: int) -> tuple[Path, str] | None:
+    """The module the index entry names, when it is intact and is this kernel's (else None: regenerate)."""
+    try:
+        entry = index.read_text(encoding="utf-8").strip()
+    except (OSError, UnicodeDecodeError):
+        return None
+    prefix = _module_name(kernel.id, dim, "")
+    if not re.fullmatch(re.escape(prefix) + r"[0-9a-f]{12}\.py", entry):
+        return None
+    path = cache_dir() / entry
+    text = read_verified(path)
+    if text is None or f"\nKERNEL_ID = {kernel.id!r}\n" not in text or f"\nDIM = {dim}\n" not in text:
+        return None
+    return path, text
+
+
+def _module(kernel: Kernel, dim: int) -> tuple[Path, str]:
+    """The cached module file and its verified text for (kernel, dim): found through the index, else generated.
+
+    A module whose text does not match the digest in its name (truncated, garbage, edited) is
+    regenerated, never imported (:func:`kernelsym.outfiles.read_verified`).
+    """
     index = _index_path(kernel, dim)
-    if index.is_file():
-        path = cache_dir() / index.read_text(encoding="utf-8").strip()
-        if path.is_file():
-            return path
+    found = _indexed(index, kernel, dim)
+    if found is not None:
+        return found
     source = generate_source(kernel, dim)
-    path = cache_dir() / f"{_module_name(kernel.id, dim, hashlib.sha256(source.encode()).hexdigest())}.py"
-    if not path.is_file() or path.read_text(encoding="utf-8") != source:
-        write_atomic(path, source)
+    path = cache_dir() / f"{_module_name(kernel.id, dim, digest(source))}.py"
+    write_generated(path, source)
+    index.parent.mkdir(exist_ok=True)
     write_atomic(index, path.name + "\n")
-    return path
+    return path, source
+
+
+def _module_path(kernel: Kernel, dim: int) -> Path:
+    """The cached module file for (kernel, dim) (see :func:`_module`)."""
+    return _module(kernel, dim)[0]
 
 
 @cache
@@ -402,8 +465,7 @@ def numeric(kernel: Kernel, dim: int = 1) -> NumericKernel:
     Raises :class:`~kernelsym.errors.KernelError` when w is not normalisable in ``dim`` D.
     Functions compile on first call (or load from numba's cache).
     """
-    path = _module_path(kernel, dim)
-    mod = _load(path)
+    path, text = _module(kernel, dim)
+    mod = _load(path, text)
     return NumericKernel(kernel.id, kernel.name, dim, mod.w, mod.dw, mod.d2w, mod.wdw, mod.w_array, mod.dw_array,
-                         mod.d2w_array, float(mod.SUPPORT), float(mod.SIGMA), tuple(mod.KNOTS),
-                         path.read_text(encoding="utf-8"), str(path))
+                         mod.d2w_array, float(mod.SUPPORT), float(mod.SIGMA), tuple(mod.KNOTS), text, str(path))

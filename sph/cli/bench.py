@@ -2,7 +2,16 @@
 
 from __future__ import annotations
 
-from kernelsym.cli.common import EXIT_OK, UsageError, add_json_argument, emit_json, table
+from kernelsym.cli.common import (
+    EXIT_OK,
+    UsageError,
+    add_json_argument,
+    add_kernel_arguments,
+    emit_json,
+    progress,
+    selected_kernels,
+    table,
+)
 
 HELP = "measure the solver's speed: speed-up over the reference, ns per pair up to N = 4e6, threads"
 
@@ -12,7 +21,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--max-particles", type=int, metavar="N", help="leave out the sizes above N")
     parser.add_argument("--steps", type=int, default=5, metavar="S", help="steps of the scaled runs (default 5)")
     parser.add_argument("--repeats", type=int, default=3, metavar="R", help="runs per figure, median (default 3)")
-    parser.add_argument("--kernel", default="b-spline", metavar="ID", help="catalogue kernel (default b-spline)")
+    add_kernel_arguments(parser, many=False)  # one kernel (default b-spline): an id, --expr or --file
     add_json_argument(parser)
 
 
@@ -41,7 +50,10 @@ def run(args) -> int:
         value = getattr(args, name)
         if value is not None and value < 1:
             raise UsageError(f"--{name.replace('_', '-')} must be >= 1, got {value}")
-    data = measure(args.kernel, steps=args.steps, max_particles=args.max_particles, repeats=args.repeats)
+    kernel = selected_kernels(args, default=("b-spline",), one=True)[0]
+    progress(f"sph bench: timing {kernel.id} (numba vs reference, then N up to "
+             f"{args.max_particles or 'the largest size'}); this takes a minute or more")
+    data = measure(kernel, steps=args.steps, max_particles=args.max_particles, repeats=args.repeats)
     emit_json(data, args.json)
     if args.json != "-":
         print(text(data))

@@ -10,7 +10,11 @@ from kernelsym.cli.common import (
     UsageError,
     add_json_argument,
     add_kernel_arguments,
+    add_output_argument,
+    catalogue_ids,
     emit_json,
+    make_folder,
+    selected_kernels,
     table,
     user_kernels,
     write_atomic,
@@ -19,12 +23,12 @@ from kernelsym.cli.common import (
 HELP = "run the 1D SPH shock tube (paper Sect. 5) and compare with the exact solution"
 PAPER_KERNELS = ("q-spline", "quadric-1", "quadric-2", "quartic")
 FIELDS = ("density", "pressure", "velocity", "energy")
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 
 
 def add_arguments(parser) -> None:
     """Kernel choice, scene and solver options, outputs."""
-    parser.add_argument("--kernel", metavar="ID", help="catalogue kernel id (default b-spline; see 'kernelsym list')")
-    add_kernel_arguments(parser, many=False)
+    add_kernel_arguments(parser, many=False)  # one kernel: an id (default b-spline), --expr or --file
     parser.add_argument("--particles", type=int, default=400, metavar="N",
                         help="number of real particles, a multiple of 5 (default 400; the scene scales by 400/N)")
     parser.add_argument("--h", type=float, metavar="H", help="smoothing length (default 0.015 * 400/N)")
@@ -50,29 +54,30 @@ def add_arguments(parser) -> None:
                         help="run the cheapest swept kernel and N whose density L1 <= E (see 'sph sweep')")
     parser.add_argument("--sweep", metavar="FILE",
                         help="with --target-error: a saved 'sph sweep --json FILE' (default: run the default sweep)")
-    parser.add_argument("--plot", metavar="FILE", help="write the four profiles with the exact solution (png/pdf)")
+    add_output_argument(parser, "--plot", suffixes=PLOT_SUFFIXES,
+                        help="write the four profiles with the exact solution (.png, .pdf or .svg)")
+    add_output_argument(parser, "--profiles", suffixes=(".csv", ".npz"),
+                        help="write x, rho, v, p, e per particle and the exact solution there at t_end "
+                             "(.csv or .npz)")
     parser.add_argument("--paper", action="store_true",
                         help="Fig. 7: the paper's four kernels (q-spline, quadric-1, quadric-2, quartic); needs --out")
-    parser.add_argument("--out", metavar="DIR", help="with --paper: where the figure and error table go")
+    add_output_argument(parser, "--out", kind="dir", help="with --paper: where the figure and error table go")
 
 
 def _kernels(args) -> list:
     from kernelsym import catalogue
 
-    users = user_kernels(args)
     if args.paper:
-        if users or args.kernel:
-            raise UsageError("--paper runs the paper's four kernels: leave out --kernel, --expr and --file")
+        if user_kernels(args) or catalogue_ids(args):
+            raise UsageError("--paper runs the paper's four kernels: leave out the kernel id, --expr and --file")
         if not args.out:
             raise UsageError("--paper needs --out DIR for the figure and the error table")
-        if args.plot:
-            raise UsageError("--paper writes Fig. 7 into --out DIR: leave out --plot")
+        if args.plot or args.profiles:
+            raise UsageError("--paper writes Fig. 7 into --out DIR: leave out --plot and --profiles")
         return [catalogue.get(k) for k in PAPER_KERNELS]
     if args.out:
         raise UsageError("--out goes with --paper")
-    if len(users) + bool(args.kernel) > 1:
-        raise UsageError("give one kernel: --kernel ID, --expr TEXT --support R, or --file F")
-    return users or [catalogue.get(args.kernel or "b-spline")]
+    return selected_kernels(args, default=("b-spline",), one=True)
 
 
 def _options(args) -> dict:
@@ -149,17 +154,24 @@ def _csv(summaries: list[dict]) -> str:
 
 
 def _write_paper(out, results, summaries) -> None:
-    from pathlib import Path
-
     from kernelsym.cli.common import dumps
     from sph import plotting
 
-    out = Path(out)
+    out = make_folder(out)
     write_atomic(out / "errors.json", dumps({"kernels": summaries}))
     write_atomic(out / "errors.csv", _csv(summaries))
     for suffix in (".png", ".pdf"):
         fig = plotting.figure7(results, results[0].solution, summaries[0]["t_end"], summaries[0]["window"])
         plotting.save(fig, out / f"fig7{suffix}")
+
+
+def write_profiles(result, path) -> None:
+    """``--profiles FILE.csv|.npz``: x, rho, v, p, e per particle and the exact solution (:mod:`sph.exact.profiles`)."""
+    from sph.exact import profiles as P
+
+    table, t = P.profiles(result)
+    kernel = result.summary["kernel"]
+    write_atomic(path, P.to_npz(table, t, kernel) if str(path).lower().endswith(".npz") else P.to_csv(table, t, kernel))
 
 
 def run(args) -> int:
@@ -185,6 +197,8 @@ def run(args) -> int:
 
             plotting.save(plotting.figure7(results, results[0].solution, summaries[0]["t_end"],
                                            summaries[0]["window"]), args.plot)
+        if args.profiles:
+            write_profiles(results[0], args.profiles)
         if not quiet:
             print(summary_text(summaries[0]) + ("" if choice is None else f"\nchoice: {choice['reason']}"))
     return EXIT_OK if all(s["status"] == "ok" for s in summaries) else EXIT_UNSTABLE

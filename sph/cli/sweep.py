@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import sys
 
-from kernelsym.cli.common import EXIT_OK, EXIT_UNSTABLE, add_json_argument, add_kernel_arguments, emit_json, table
+from kernelsym.cli.common import (
+    EXIT_OK,
+    EXIT_UNSTABLE,
+    add_json_argument,
+    add_kernel_arguments,
+    add_output_argument,
+    emit_json,
+    table,
+)
 from kernelsym.errors import KernelError
 
 HELP = "accuracy against cost: the shock tube over kernels x particle counts (x dt), Pareto front, convergence order"
@@ -22,16 +30,10 @@ def comma_list(text: str, what: str, convert=str) -> list:
 
 
 def kernels_from(args, default) -> list:
-    """Catalogue kernels of ``--kernels a,b`` (default ``default``) plus --expr / --file user kernels."""
-    from kernelsym import catalogue
-    from kernelsym.cli.common import user_kernels
+    """Catalogue kernels named (ids, ``--kernels a,b``, ``--all``; default ``default``) plus --expr / --file kernels."""
+    from kernelsym.cli.common import selected_kernels
 
-    users = user_kernels(args)
-    ids = comma_list(args.kernels, "kernels") if args.kernels else ([] if users else list(default))
-    kernels = [catalogue.get(i) for i in ids] + users
-    if len({k.id for k in kernels}) != len(kernels):
-        raise KernelError("a kernel is named twice: give each kernel once (user kernels a --name of their own)")
-    return kernels
+    return selected_kernels(args, default=tuple(default))
 
 
 def add_placement_argument(parser) -> None:
@@ -46,25 +48,23 @@ def add_placement_argument(parser) -> None:
 
 def add_study_arguments(parser, name: str, default: str) -> None:
     """The options of a per-kernel study (``sph stability``, ``sph predict``): kernels, JSON, --out DIR."""
-    from kernelsym.cli.common import add_json_argument, add_kernel_arguments
+    from kernelsym.cli.common import add_json_argument, add_kernel_arguments, add_output_argument
 
-    parser.add_argument("--kernels", metavar="A,B,C", help=f"catalogue ids (default: {default})")
-    add_kernel_arguments(parser, many=False)
+    add_kernel_arguments(parser, many=True)
     add_json_argument(parser)
-    parser.add_argument("--out", metavar="DIR", help=f"write {name}.json and {name}.png there")
+    add_output_argument(parser, "--out", kind="dir", help=f"write {name}.json and {name}.png there")
     if name == "stability":
         add_placement_argument(parser)
 
 
 def finish_study(args, data: dict, name: str, draw, human) -> int:
     """Write ``data`` (DIR/name.json and its chart ``draw(data, path)``), the JSON, then the readable form."""
-    from kernelsym.cli.common import EXIT_OK, dumps, emit_json, write_atomic
+    from kernelsym.cli.common import EXIT_OK, dumps, emit_json, make_folder, write_atomic
 
     if args.out:
-        from pathlib import Path
-
-        write_atomic(Path(args.out) / f"{name}.json", dumps(data))
-        draw(data, Path(args.out) / f"{name}.png")
+        out = make_folder(args.out)
+        write_atomic(out / f"{name}.json", dumps(data))
+        draw(data, out / f"{name}.png")
     emit_json(data, args.json)
     if args.json != "-":
         print(human(data))
@@ -74,17 +74,16 @@ def finish_study(args, data: dict, name: str, draw, human) -> int:
 def add_arguments(parser) -> None:
     from sph.studies.sweep import KERNELS, PARTICLES
 
-    parser.add_argument("--kernels", metavar="A,B,C", help=f"catalogue ids (default {','.join(KERNELS)})")
-    add_kernel_arguments(parser, many=False)
+    add_kernel_arguments(parser, many=True)  # default: the KERNELS below
     parser.add_argument("--particles", metavar="N,N,...", default=",".join(map(str, PARTICLES)),
                         help="particle counts, multiples of 5 (default %(default)s)")
     parser.add_argument("--dt", metavar="DT,...", help="fixed time steps to sweep (default: the scene's 0.003 x 400/N)")
     add_placement_argument(parser)
-    parser.add_argument("--out", metavar="DIR", help="write sweep.json, sweep.csv, accuracy-cost.png, convergence.png")
+    add_output_argument(parser, "--out", kind="dir",
+                        help="write sweep.json, sweep.csv, accuracy-cost.png, convergence.png there")
     add_json_argument(parser)
     parser.add_argument("--workers", metavar="K", type=int, help="worker processes (default: all CPUs; 1 = in-process)")
     parser.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler (tcp://host:port)")
-    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
 
 def progress(total: int, quiet: bool):
@@ -131,13 +130,11 @@ def _region_lines(data: dict) -> list[str]:
 
 def write_outputs(data: dict, out: str) -> None:
     """sweep.json, sweep.csv and the two charts into ``out``."""
-    from pathlib import Path
-
-    from kernelsym.cli.common import dumps, write_atomic
+    from kernelsym.cli.common import dumps, make_folder, write_atomic
     from sph import charts
     from sph.studies.sweep import to_csv
 
-    out = Path(out)
+    out = make_folder(out)
     write_atomic(out / "sweep.json", dumps(data))
     write_atomic(out / "sweep.csv", to_csv(data["runs"]))
     charts.accuracy_cost(data, out / "accuracy-cost.png")
@@ -181,7 +178,9 @@ def target_choice(args) -> dict | None:
         if args.sweep:
             raise KernelError("--sweep FILE goes with --target-error E")
         return None
-    given = [name for name, value in (("--kernel", args.kernel), ("--expr", args.expr), ("--file", args.file),
+    from kernelsym.cli.common import catalogue_ids
+
+    given = [name for name, value in (("a kernel id", catalogue_ids(args)), ("--expr", args.expr), ("--file", args.file),
                                       ("--paper", args.paper), ("--h", args.h), ("--dt", args.dt),
                                       ("--steps", args.steps)) if value]
     if given:
@@ -199,5 +198,6 @@ def target_choice(args) -> dict | None:
 
         runs = target.measure(on_result=progress(len(KERNELS) * len(PARTICLES), quiet=False))
     choice = target.choose(runs, error)
-    args.kernel, args.particles, args.dt = choice["kernel"], choice["particles"], choice["dt"]
+    args.kernels, args.kernel_ids, args.kernel_lists = [choice["kernel"]], [], []
+    args.particles, args.dt = choice["particles"], choice["dt"]
     return choice

@@ -61,7 +61,7 @@ def measure(kernel: str = "b-spline", steps: int = 5, max_particles: int | None 
                     "speedup": one["run_s"] / two["run_s"], "cpu_s_1_thread": one["cpu_s"],
                     "cpu_s_2_threads": two["cpu_s"]}
     return {
-        "kernel": kernel,
+        "kernel": getattr(kernel, "id", kernel),
         "speedup_vs_reference": reference_paper["run_s"] / numba_paper["run_s"],
         "paper": {"particles": 400, "steps": 50, "numba_run_s": numba_paper["run_s"],
                   "reference_run_s": reference_paper["run_s"], "pairs": numba_paper["pairs"],

@@ -1,0 +1,5 @@
+"""``python -m kernelsym.cli``."""
+
+from kernelsym.cli import main
+
+raise SystemExit(main())
