@@ -15,6 +15,7 @@ COMMANDS = {
     "figures": "kernelsym.cli.figures",
     "bench": "kernelsym.cli.bench",
     "report": "kernelsym.cli.report",
+    "dispersion": "kernelsym.cli.dispersion",
 }
 
 
