@@ -58,7 +58,7 @@ def test_deterministic_json(capsys):
     (["b-spline", "--dim", "2", "--direction", "1"], "2 numbers"),
     (["gaussian", "--dim", "3", "--alpha", "5"], "too far"),
     (["--expr", "1/(1+q**2)**2", "--support", "inf", "--dim", "3"], "decays too slowly"),
-    (["b-spline", "--json", "/nonexistent-folder/x.json"], "not writable"),
+    (["b-spline", "--json", "/nonexistent-folder/x.json"], "does not exist"),
     ([], "name a kernel"),
 ])
 def test_bad_input_is_one_error_line(argv, needle, capsys):

@@ -88,21 +88,6 @@ def render(results, intervals, dim: int, gamma: float) -> str:
     return "\n".join([head, "", table(rows, ["kernel", "unstable alpha (grid points)", "lowest min ratio"])])
 
 
-def check_output(dest: str | None) -> None:
-    """A --json FILE must be writable before any work is done (its folder exists, is a folder, is writable)."""
-    import os
-    from pathlib import Path
-
-    if dest in (None, "-"):
-        return
-    path = Path(dest)
-    folder = path.parent if str(path.parent) else Path(".")
-    if path.is_dir():
-        raise KernelError(f"--json {dest!r} is a folder: give a file name")
-    if not folder.is_dir() or not os.access(folder, os.W_OK):
-        raise KernelError(f"--json {dest!r}: folder {str(folder)!r} does not exist or is not writable")
-
-
 def run(args) -> int:
     from kernelsym.cli.criteria import _normalisable
     from kernelsym.numeric.codegen import numeric
@@ -113,7 +98,6 @@ def run(args) -> int:
     if gamma <= 1:
         raise KernelError(f"--gamma {args.gamma!r}: the adiabatic index must be > 1")
     direction = _direction(args.direction, args.dim)
-    check_output(args.json)
     kernels, skipped = _normalisable(selected_kernels(args), args)
     results, intervals = [], ({} if args.alpha_range is not None else None)
     for kernel in kernels:
