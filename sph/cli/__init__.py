@@ -15,6 +15,8 @@ COMMANDS = {
     "sweep": "sph.cli.sweep",
     "stability": "sph.cli.stability",
     "predict": "sph.cli.predict",
+    "wave": "sph.cli.wave",
+    "pairing": "sph.cli.pairing",
 }
 
 

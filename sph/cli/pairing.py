@@ -1,0 +1,48 @@
+"""``sph pairing``: a randomly displaced periodic lattice; does it pair, and how fast does it grow?"""
+
+from __future__ import annotations
+
+from kernelsym.cli.common import EXIT_OK, add_json_argument, add_kernel_arguments, emit_json, selected_kernels
+
+HELP = "the pairing instability on the periodic lattice: paired?, growth rate measured against predicted"
+
+
+def add_arguments(parser) -> None:
+    add_kernel_arguments(parser, many=False)
+    parser.add_argument("--alpha", type=float, default=1.3, metavar="A", help="h/d (default 1.3)")
+    parser.add_argument("--particles", type=int, default=64, metavar="N", help="particles in the box (default 64)")
+    parser.add_argument("--noise", type=float, default=1e-3, metavar="EPS",
+                        help="rms of the random displacements in units of d (default 1e-3)")
+    parser.add_argument("--t-end", type=float, default=0.5, metavar="T", help="end time (default 0.5; L/c = 0.85)")
+    parser.add_argument("--seed", type=int, default=1, metavar="S", help="seed of the displacements (default 1)")
+    parser.add_argument("--backend", choices=("numba", "reference"), default="numba",
+                        help="numba pair loops (default) or the numpy all-pairs reference")
+    add_json_argument(parser)
+
+
+def summary_text(r: dict) -> str:
+    g = r["growth_rate"]
+    lines = [f"{r['kernel']}: alpha = {r['alpha']:g}, N = {r['particles']}, noise {r['noise']:g} d, "
+             f"{r['steps']} steps to t = {r['steps'] * r['dt']:.4g}",
+             f"paired: {'yes' if r['paired'] else 'no'}"
+             + (f" (at t = {r['paired_at']:.4g})" if r["paired"] else "")
+             + f"; min separation {r['min_separation_over_d']:.4f} d"]
+    if g["predicted"] is None:
+        lines.append("growth rate: none predicted (omega^2 >= 0 for every mode of the box)")
+    else:
+        measured = "n/a" if g["measured"] is None else f"{g['measured']:.6g}"
+        lines.append(f"growth rate of the fastest mode (J = {g['mode']}, k d = {g['k_d']:.4f}): measured {measured}, "
+                     f"predicted {g['predicted']:.6g}")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from sph.studies.pairing import run_pairing
+
+    [kernel] = selected_kernels(args, default=("b-spline",), one=True)
+    result = run_pairing(kernel, alpha=args.alpha, particles=args.particles, noise=args.noise, t_end=args.t_end,
+                         seed=args.seed, backend=args.backend)
+    emit_json(result, args.json)
+    if args.json != "-":
+        print(summary_text(result))
+    return EXIT_OK  # unstable is a result here
