@@ -28,6 +28,7 @@ from pathlib import Path
 
 from kernelsym.report import claims as C
 from kernelsym.report import data as D
+from kernelsym.report import stability as S
 
 __all__ = ["ReportFiles", "make_report"]
 
@@ -249,6 +250,7 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
         if figures:
             fig_paths, notes = _criteria_figures(
                 st, [k for k, e in zip(kernels, entries, strict=True) if e["criteria"]], out_dir)
+        stability_figure = S.stage(st, entries, kernels, shock_kernels, out_dir, figures)
         runs, results = _shocktubes(st, shock_kernels, particles, started) if shock_kernels else ([], [])
     finally:
         if started:
@@ -262,6 +264,7 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
     data = D.assemble(entries, grid_data, shocktube,
                       {"requested": figures, "files": fig_paths, "fig7_runs": fig7_runs}, st.failures,
                       D.conventions(entries, grid_data, shocktube, notes))
+    data["stability_figure"] = stability_figure
     data["claims"] = C.evaluate(data)
     t0 = time.perf_counter()
     tex_path = out_dir / "report.tex"

@@ -15,6 +15,7 @@ from importlib import resources
 
 from kernelsym.report import tables as T
 from kernelsym.report.latex import VERDICT_COLOUR, escape, num, prose
+from kernelsym.report.stability import latex as stability_latex
 
 __all__ = ["blocks", "escape", "fill", "num", "prose", "render", "template"]
 
@@ -144,7 +145,8 @@ def blocks(data: dict) -> dict[str, str]:
         "CLAIMS_TABLE": T.claims_table(data), "CLAIMS_DETAIL": _claims_detail(data), "TABLE1": T.table1(data),
         "NORMALISATION": T.normalisation(data), "MOMENTS": T.moments(data), "PROPERTIES": T.properties(data),
         "CRITERIA": T.criteria(data),
-        "CRITERIA_FIGURES": _figures(data, fig7=False), "SHOCKTUBE": T.shocktube(data),
+        "CRITERIA_FIGURES": _figures(data, fig7=False), "STABILITY": stability_latex(data),
+        "SHOCKTUBE": T.shocktube(data),
         "SHOCKTUBE_FIGURE": _figures(data, fig7=True), "CONVENTIONS": _conventions(data),
         "FAILURES": _failures(data), "VERSIONS": T.versions(data),
     }

@@ -1,0 +1,47 @@
+"""The report's "stability of the lattice" section (kernelsym.report.stability): data, chart, LaTeX."""
+
+from __future__ import annotations
+
+import math
+
+from kernelsym import catalogue
+from kernelsym.numeric.dispersion import dispersion
+from kernelsym.report import stability as S
+
+
+def _entry(kernel_id):
+    k = catalogue.get(kernel_id)
+    return {"id": k.id, "name": k.name, "number": k.number, "source": "paper", "failures": [],
+            "analysis": {"criterion2": True}, "fourier": {"1": {"nonnegative": kernel_id == "b-spline"}}}
+
+
+def test_dispersion_entry_matches_the_relation():
+    e = S.dispersion_entry(catalogue.get("quadric-2"))["stability"]
+    assert e["alphas"][0] == 0.8 and e["alphas"][-1] == 3.0 and len(e["alphas"]) == 45
+    assert e["unstable_alpha"] == [[0.8, 3.0]]
+    assert e["at"]["min_ratio"] == dispersion(catalogue.get("quadric-2"), 1.3).min_ratio
+    assert S.dispersion_entry(catalogue.get("b-spline"))["stability"]["unstable_alpha"] == []
+
+
+def test_measured_points_lie_on_the_curve():
+    m = S.measured_entry(catalogue.get("quadric-2"))["stability_measured"]
+    p = m["pairing"]
+    assert p["paired"] and p["mode"] == 19
+    predicted = dispersion(catalogue.get("quadric-2"), 1.3, k_d=[p["k_d"]]).ratio[0]
+    assert abs(p["ratio_measured"] / predicted - 1) < 2e-2  # sigma to 1e-2 (tests/test_sph_periodic.py), squared
+    assert m["wave"]["status"] == "unstable" and m["wave"]["ratio_measured"] is None
+
+
+def test_latex_and_chart(tmp_path):
+    entries = [{**_entry(k), **S.dispersion_entry(catalogue.get(k))} for k in ("b-spline", "quadric-2")]
+    entries[1].update(S.measured_entry(catalogue.get("quadric-2")))
+    data = {"kernels": entries, "rankings": {"l1": [{"kernel": "b-spline", "rank": 1}]},
+            "stability_figure": "figures/stability.pdf"}
+    text = S.latex(data)
+    assert r"\label{tab:stability}" in text and r"\label{tab:stability-measured}" in text
+    assert "B-spline & none &" in text and "Quadric 2 & $0.8$--$3$ &" in text
+    assert r"\includegraphics" in text and "figures/stability.pdf" in text
+    assert text == S.latex(data)  # deterministic
+    paths = S.figure(entries, tmp_path)
+    assert [p.name for p in paths] == ["stability.pdf", "stability.png"] and all(p.stat().st_size > 1000 for p in paths)
+    assert math.isfinite(entries[0]["stability"]["at"]["long_wave"])
