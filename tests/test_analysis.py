@@ -15,6 +15,7 @@ from kernelsym.analysis import (
     sigma,
     to_json,
 )
+from kernelsym.analysis.companions import companions
 from kernelsym.analysis.exact import tidy
 from kernelsym.catalogue import TABLE1, get
 from kernelsym.errors import KernelError
@@ -307,6 +308,14 @@ def _exact_fields(a, dim):
               ("w0",): a.w0, ("dwdq_at_0",): a.dwdq_at_0}
     fields |= {("sigma", str(d)): n.sigma for d, n in a.normalisations.items()}
     fields |= {("moments", str(k)): m for k, m in enumerate(a.moments)}
+    c = companions(a.kernel)
+    fields |= {("companions", key): getattr(c, attr) for key, attr in (
+        ("sigma_3", "sigma_3"), ("softening_potential_at_0", "potential_at_0"), ("dphidh_at_0", "dphidh_at_0"),
+        ("sigma_drag", "sigma_drag"), ("viscosity_factor", "viscosity_factor"))}
+    for d in (1, 2, 3):
+        fields[("companions", "std_dev", str(d))] = c.std_dev[d]
+        fields[("companions", "hfact_equivalent", str(d))] = c.hfact[d]
+        fields[("companions", "hfact_equivalent", str(d), "neighbours")] = c.neighbours[d]
     return fields
 
 

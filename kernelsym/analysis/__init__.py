@@ -7,7 +7,9 @@ functions of the hashable kernel), one module per concept:
 - :mod:`kernelsym.analysis.integrals`: the radial integrals I_n = \\int_0^R q^n w dq, piece by piece, exact first;
 - :mod:`kernelsym.analysis.normalise`: Eq. (1), the normalisation and sigma_d in 1-3 D;
 - :mod:`kernelsym.analysis.smoothness`: derivatives and the first derivative that jumps at each knot (C^k);
-- :mod:`kernelsym.analysis.signs`: positivity and monotone decrease, exact where the zeros are found.
+- :mod:`kernelsym.analysis.signs`: positivity and monotone decrease, exact where the zeros are found;
+- :mod:`kernelsym.analysis.companions`: softening force and potential, dphi/dh, drag and viscosity factors,
+  standard deviation and the h/dx matching the M4 spline (``to_json`` puts them under ``companions``).
 
 Here the moments are taken from the same integrals,
 
@@ -25,6 +27,8 @@ from functools import cache
 
 import sympy as sp
 
+from kernelsym.analysis.companions import companions
+from kernelsym.analysis.companions import to_json as companions_json
 from kernelsym.analysis.exact import DPS, SYMPY_SECONDS, is_finite_number, is_numeric, is_zero, tidy, value_at
 from kernelsym.analysis.integrals import ball_measure, power_integral, radial_integral
 from kernelsym.analysis.normalise import Normalisation, normalisation, normalisation_status, normalised, sigma
@@ -35,7 +39,7 @@ from kernelsym.symbols import q
 
 __all__ = [
     "DPS", "GRID", "MAX_ORDER", "SYMPY_SECONDS", "Analysis", "Knot", "Normalisation", "Verdict", "analyse",
-    "ball_measure", "continuity", "continuity_class", "derivatives", "is_finite_number", "is_numeric", "is_zero",
+    "ball_measure", "companions", "continuity", "continuity_class", "derivatives", "is_finite_number", "is_numeric", "is_zero",
     "monotonicity", "normalisation", "normalisation_status", "normalised", "positivity", "radial_integral", "sigma",
     "to_json", "value_json",
 ]
@@ -194,4 +198,5 @@ def to_json(analysis: Analysis, dim: int = 1) -> dict:
                    for p, d1, d2 in zip(a.pieces, a.dw, a.d2w, strict=True)],
         "numeric": any(is_numeric(v) for v in (norm.integral, a.variance, a.moments[4], a.dwdq_at_0))
         or a.positive.numeric or a.monotone.numeric,
+        "companions": companions_json(companions(k)),
     }
