@@ -152,16 +152,16 @@ def _at(expr: sp.Expr, point: sp.Expr, side: str) -> sp.Expr:
 
 
 def _compact(expr: sp.Expr) -> sp.Expr:
-    """A short exact form: expanded (a Laurent polynomial stays one), else SymPy's ``simplify`` in time."""
+    """A short exact form: expanded, then the terms with the same q-dependent factor gathered (their
+    coefficients factored), so a Laurent polynomial stays one and cos(pi q/2) appears once."""
     expanded = sp.expand(expr)
-    if expanded.is_polynomial(q) or expanded.is_polynomial(1 / q) or sp.expand(expanded * q**8).is_polynomial(q):
+    if expanded.is_polynomial(q) or sp.expand(expanded * q**8).is_polynomial(q):
         return expanded
-    try:
-        with time_limit(SYMPY_SECONDS):
-            simpler = sp.simplify(expanded)
-    except OutOfTime:
-        return expanded
-    return simpler if sp.count_ops(simpler) < sp.count_ops(expanded) else expanded
+    groups: dict = {}
+    for term in sp.Add.make_args(expanded):
+        coeff, dep = term.as_independent(q, as_Add=False)
+        groups[dep] = groups.get(dep, sp.Integer(0)) + coeff
+    return sp.Add(*[tidy(c) * dep for dep, c in groups.items()])
 
 
 def _common_factor(kernel: Kernel) -> tuple[sp.Expr, list[sp.Expr]]:

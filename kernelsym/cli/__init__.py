@@ -16,6 +16,7 @@ COMMANDS = {
     "bench": "kernelsym.cli.bench",
     "report": "kernelsym.cli.report",
     "dispersion": "kernelsym.cli.dispersion",
+    "export": "kernelsym.cli.export",
 }
 
 
