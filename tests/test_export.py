@@ -289,8 +289,8 @@ def test_cli_writes_the_file_and_json(tmp_path):
 @pytest.mark.parametrize("argv, message", [
     (["gaussian", "--format", "phantom", "--out", "{tmp}/g.f90"], "infinite support"),
     (["b-spline", "--format", "c", "--out", "{tmp}/missing/k.h"], "does not exist"),
-    (["b-spline", "--format", "c", "--out", "{tmp}"], "is a directory"),
-    (["b-spline", "quartic", "--format", "c"], "one kernel"),
+    (["b-spline", "--format", "c", "--out", "{tmp}"], "is a folder"),
+    (["b-spline", "quartic", "--format", "c", "--out", "{tmp}/k.h"], "one kernel"),
     (["b-spline", "--format", "fortran77"], "invalid choice"),
 ])
 def test_cli_bad_input_is_one_error_line(tmp_path, capsys, argv, message):
