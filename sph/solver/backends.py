@@ -32,11 +32,18 @@ class Physics:
 
 
 class NumbaDerivatives:
-    """The numba backend bound to one kernel's loop module and one particle count."""
+    """The numba backend bound to one kernel's block functions and one particle count.
+
+    Holds the work arrays (P, c, end, the halo and scratch rows of :mod:`sph.solver.passes`),
+    allocated once and reused by every evaluation and step.
+    """
 
     def __init__(self, loops, physics: Physics, size: int, parallel: bool):
+        from sph.solver import passes
+
         self.physics = physics
-        self.run = loops.derivatives_parallel if parallel else loops.derivatives_serial
+        self.parallel = parallel
+        self.blocks = (loops.density_block, loops.force_block)
         if parallel:
             import numba
 
@@ -45,11 +52,48 @@ class NumbaDerivatives:
             numba.get_num_threads()
         self.P, self.c = np.empty(size), np.empty(size)
         self.end = np.empty(size, dtype=np.int64)
+        self.buffers = None
+        self._fresh = passes.buffers
+
+    def _buffers(self, p):
+        if self.buffers is None:
+            self.buffers = self._fresh(p.hi, 0)
+        return self.buffers
 
     def __call__(self, p) -> int:
+        """One evaluation: fills p.rho, p.a, p.de; returns the number of pairs."""
+        from sph.solver.passes import driver
+
         k = self.physics
-        return self.run(p.x, p.v, p.e, p.m, p.rho, p.rho_fixed, p.a, p.de, self.P, self.c,
-                                      self.end, p.lo, p.hi, k.h, k.reach, k.gamma, k.alpha, k.beta)
+        run = driver(self.parallel)
+        while True:
+            pairs, widest = run(*self.blocks, p.x, p.v, p.e, p.m, p.rho, p.rho_fixed, p.a, p.de, self.P, self.c,
+                                self.end, self._buffers(p), p.lo, p.hi, k.h, k.reach, k.gamma, k.alpha, k.beta)
+            if pairs >= 0:
+                return pairs
+            self.buffers = self._fresh(p.hi, widest)
+
+    def advance(self, p, dt: float, steps: int):
+        """The whole time loop in compiled code (:func:`sph.solver.integrate.advancer`).
+
+        Returns (steps done, pairs, impulse, heat, failing particle or -1, reason code). The loop
+        comes back to Python only to have its buffers widened (then it resumes where it stopped).
+        """
+        from sph.solver.integrate import WIDEN, advancer
+
+        k = self.physics
+        vh, eh = p.v.copy(), p.e.copy()
+        order, tmp = np.empty(2 * (p.hi - p.lo), dtype=np.int64), np.empty(p.hi - p.lo)
+        run = advancer(self.parallel)
+        state = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        while True:
+            index, code, state = run(*self.blocks, p.x, p.v, p.e, p.m, p.rho, p.rho_fixed, p.a, p.de, self.P, self.c,
+                                     vh, eh, p.ids, self.end, self._buffers(p), order, tmp, p.lo, p.hi, k.h, k.reach,
+                                     k.gamma, k.alpha, k.beta, float(dt), int(steps), state)
+            if code != WIDEN:
+                done, pairs, impulse, heat = state[:4]
+                return int(done), int(pairs), impulse, heat, index, code
+            self.buffers = self._fresh(p.hi, index)
 
 
 def make(name: str, nk, physics: Physics, size: int, parallel: bool = False):

@@ -12,7 +12,7 @@ import math
 from numba import njit, prange
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def ideal_gas_serial(rho, e, P, c, gamma):
     """Fill P = p / rho^2 and c = sqrt(gamma p / rho), p = (gamma - 1) rho e."""
     for i in range(rho.size):

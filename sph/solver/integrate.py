@@ -22,15 +22,25 @@ at t = 0). Fixed ghosts are never kicked; the impulse and heat they absorb (thei
 After every step the real particles are checked (inside numba): x, v, e and rho finite,
 rho > 0, e > 0; and after every drift, that no real particle has passed the fixed ghosts.
 The first failing particle stops the run.
+
+With the numba backend the whole time loop is compiled (:func:`advancer`: ``advance_serial``,
+``advance_parallel``, kernel-independent, cached once for every kernel; the kernel's block
+functions come in as first-class functions, see :mod:`sph.solver.passes`): no Python runs per
+step, which at N = 400 was most of the time. Any other backend (a Python callable, e.g. the
+reference) runs the same steps from Python (:func:`integrate`). Both do, per step, exactly:
+half kick and drift, sort, ghost-crossing check, derivatives, closing half kick, bookkeeping,
+check. A boundary update (e.g. periodic images) belongs right after the sort, in both loops.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cache
 
-from numba import njit, prange
+from numba import njit, prange, types
 
+from sph.solver import passes
 from sph.solver.neighbours import sort_real
 from sph.solver.particles import Particles
 
@@ -49,7 +59,7 @@ class Outcome:
     failure: dict | None
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def kick_drift_serial(dt, x, v, e, a, de, vh, eh, lo, hi):
     """Half kick, drift, and the predicted v, e at the new positions (stored in v, e)."""
     for i in range(lo, hi):
@@ -71,7 +81,7 @@ def kick_drift_parallel(dt, x, v, e, a, de, vh, eh, lo, hi):
         e[i] = eh[i] + 0.5 * dt * de[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def kick_serial(dt, v, e, a, de, vh, eh, lo, hi):
     """The closing half kick: v = v^{n+1/2} + dt/2 a^{n+1}, e likewise."""
     for i in range(lo, hi):
@@ -87,7 +97,7 @@ def kick_parallel(dt, v, e, a, de, vh, eh, lo, hi):
         e[i] = eh[i] + 0.5 * dt * de[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _reason(x, v, e, rho, i):
     if not math.isfinite(x[i]):
         return 1
@@ -104,14 +114,14 @@ def _reason(x, v, e, rho, i):
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _verdict(first, x, v, e, rho, lo, hi):
     if first < hi:
         return first, _reason(x, v, e, rho, first)
     return -1, 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def crossed(x, lo, hi):
     """(index, 7) when a real particle has passed the fixed ghosts (x sorted on [lo, hi)), else (-1, 0).
 
@@ -124,7 +134,7 @@ def crossed(x, lo, hi):
     return -1, 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def check_serial(x, v, e, rho, lo, hi):
     """(index, reason code) of the first failing real particle, or (-1, 0).
 
@@ -150,7 +160,7 @@ def check_parallel(x, v, e, rho, lo, hi):
     return _verdict(first, x, v, e, rho, lo, hi)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fixed_sums(m, a, de, lo, hi):
     """sum over the ghosts of m a and m de (the reactions of the forces on the real particles)."""
     sa = 0.0
@@ -164,12 +174,157 @@ def fixed_sums(m, a, de, lo, hi):
     return sa, se
 
 
+@njit(cache=True, inline="always")
+def sort_segment(x, v, e, vh, eh, m, ids, lo, hi, order, tmp):
+    """:func:`sph.solver.neighbours.sort_real` of (x, v, e, vh, eh, m, ids) in compiled code.
+
+    An insertion sort (O(N + inversions): particles seldom overtake one another in 1D), stable;
+    ``order`` (int64) and ``tmp`` (float64) are scratch of at least hi - lo.
+    """
+    moved = False
+    for i in range(lo + 1, hi):
+        if x[i] < x[i - 1]:
+            moved = True
+            break
+    if not moved:
+        return
+    n = hi - lo
+    for k in range(n):
+        order[k] = k
+    for k in range(1, n):
+        key = order[k]
+        value = x[lo + key]
+        j = k - 1
+        while j >= 0 and x[lo + order[j]] > value:
+            order[j + 1] = order[j]
+            j -= 1
+        order[j + 1] = key
+    for arr in (x, v, e, vh, eh, m):
+        for k in range(n):
+            tmp[k] = arr[lo + order[k]]
+        for k in range(n):
+            arr[lo + k] = tmp[k]
+    for k in range(n):
+        order[n + k] = ids[lo + order[k]]
+    for k in range(n):
+        ids[lo + k] = order[n + k]
+
+
+WIDEN = -1
+"""``code`` of :func:`advance_serial` when the work buffers must be widened before it can go on."""
+
+
+def advance_serial(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, vh, eh, ids, end, buf,
+                   order, tmp, lo, hi, h, reach, gamma, alpha, beta, dt, steps, state):
+    """The leapfrog of the module docstring, all in compiled code (one thread), until ``steps`` steps are done.
+
+    ``state`` = (steps done, pairs, impulse, heat, sa, se, phase) carries a run across calls: phase 0
+    starts it (the evaluation at t = 0), phase 1 resumes the step after ``done`` steps at its
+    evaluation (after the drift). When the buffers are too narrow for the particles' widest
+    neighbour range the loop stops before evaluating and returns ``code`` = :data:`WIDEN` with
+    the widest range in ``index`` and the state to resume from; otherwise (index, code) say how it
+    ended (code 0: all steps done; else the failing particle and the reason, :data:`REASONS`).
+    One call site per pass (numba compiles what it inlines once per site).
+    """
+    done, pairs, impulse, heat, sa, se, phase = state
+    done, phase = int(done), int(phase)
+    while True:
+        if phase == 2:  # a new step: half kick, drift, sort, ghost check
+            if done >= steps:
+                return -1, 0, (float(done), pairs, impulse, heat, sa, se, 0.0)
+            sa, se = fixed_sums(m, a, de, lo, hi)
+            kick_drift_serial(dt, x, v, e, a, de, vh, eh, lo, hi)
+            sort_segment(x, v, e, vh, eh, m, ids, lo, hi, order, tmp)
+            index, code = crossed(x, lo, hi)
+            if code:
+                return index, code, (float(done + 1), pairs, impulse, heat, sa, se, 0.0)
+            phase = 1
+        more, widest = passes.derivatives_serial(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c,
+                                                 end, buf, lo, hi, h, reach, gamma, alpha, beta)
+        if more < 0:
+            return widest, WIDEN, (float(done), pairs, impulse, heat, sa, se, float(phase))
+        pairs += more
+        if phase == 1:  # the closing half kick and the bookkeeping of the step
+            kick_serial(dt, v, e, a, de, vh, eh, lo, hi)
+            sb, sf = fixed_sums(m, a, de, lo, hi)
+            impulse += 0.5 * dt * (sa + sb)
+            heat += 0.5 * dt * (se + sf)
+            done += 1
+        index, code = check_serial(x, v, e, rho, lo, hi)
+        if code:
+            return index, code, (float(done), pairs, impulse, heat, sa, se, 0.0)
+        phase = 2
+
+
+def advance_parallel(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, vh, eh, ids, end, buf,
+                     order, tmp, lo, hi, h, reach, gamma, alpha, beta, dt, steps, state):
+    """:func:`advance_serial` with every pass over the threads (the same steps, bit-identical results)."""
+    done, pairs, impulse, heat, sa, se, phase = state
+    done, phase = int(done), int(phase)
+    while True:
+        if phase == 2:  # a new step: half kick, drift, sort, ghost check
+            if done >= steps:
+                return -1, 0, (float(done), pairs, impulse, heat, sa, se, 0.0)
+            sa, se = fixed_sums(m, a, de, lo, hi)
+            kick_drift_parallel(dt, x, v, e, a, de, vh, eh, lo, hi)
+            sort_segment(x, v, e, vh, eh, m, ids, lo, hi, order, tmp)
+            index, code = crossed(x, lo, hi)
+            if code:
+                return index, code, (float(done + 1), pairs, impulse, heat, sa, se, 0.0)
+            phase = 1
+        more, widest = passes.derivatives_parallel(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P,
+                                                   c, end, buf, lo, hi, h, reach, gamma, alpha, beta)
+        if more < 0:
+            return widest, WIDEN, (float(done), pairs, impulse, heat, sa, se, float(phase))
+        pairs += more
+        if phase == 1:  # the closing half kick and the bookkeeping of the step
+            kick_parallel(dt, v, e, a, de, vh, eh, lo, hi)
+            sb, sf = fixed_sums(m, a, de, lo, hi)
+            impulse += 0.5 * dt * (sa + sb)
+            heat += 0.5 * dt * (se + sf)
+            done += 1
+        index, code = check_parallel(x, v, e, rho, lo, hi)
+        if code:
+            return index, code, (float(done), pairs, impulse, heat, sa, se, 0.0)
+        phase = 2
+
+
+_F8, _I8, _A, _IA = types.float64, types.int64, types.float64[::1], types.int64[::1]
+STATE = types.UniTuple(_F8, 7)
+ADVANCE = types.Tuple((_I8, _I8, STATE))(
+    passes.DENSITY_BLOCK, passes.FORCE_BLOCK, *([_A] * 12), _IA, _IA, passes.BUFFERS, _IA, _A, _I8, _I8,
+    *([_F8] * 6), _I8, STATE)
+"""The signature of :func:`advance_serial` / :func:`advance_parallel`."""
+
+
+@cache
+def advancer(parallel: bool):
+    """The compiled time loop (:data:`ADVANCE`; compiled, or loaded from numba's cache, on first use)."""
+    return njit(ADVANCE, cache=True, error_model="numpy")(advance_parallel if parallel else advance_serial)
+
+
 def integrate(p: Particles, derivatives, dt: float, steps: int, parallel: bool = False) -> Outcome:
     """Advance ``p`` by ``steps`` leapfrog steps of ``dt`` in place.
 
     ``derivatives(p) -> pairs`` fills ``p.rho``, ``p.a``, ``p.de`` (a backend); ``parallel``
-    runs the per-particle updates over the numba threads.
+    runs the per-particle updates over the numba threads. A backend with an ``advance`` method
+    (the numba one) runs the whole loop in compiled code instead.
     """
+    if hasattr(derivatives, "advance"):
+        done, pairs, impulse, heat, index, code = derivatives.advance(p, dt, steps)
+        return _outcome(p, done, pairs, impulse, heat, index, code, dt)
+    return _integrate_python(p, derivatives, dt, steps, parallel)
+
+
+def _outcome(p, done, pairs, impulse, heat, index, code, dt) -> Outcome:
+    failure = None
+    if code:
+        failure = {"step": int(done), "time": done * dt, "particle": int(p.ids[index]), "reason": REASONS[code]}
+    return Outcome(int(done), int(pairs), float(impulse), float(heat), failure)
+
+
+def _integrate_python(p: Particles, derivatives, dt: float, steps: int, parallel: bool = False) -> Outcome:
+    """:func:`integrate` stepped from Python (any ``derivatives`` callable)."""
     kick_drift, kick, check = (kick_drift_parallel, kick_parallel, check_parallel) if parallel else \
         (kick_drift_serial, kick_serial, check_serial)
     lo, hi = p.lo, p.hi
@@ -193,7 +348,4 @@ def integrate(p: Particles, derivatives, dt: float, steps: int, parallel: bool =
         heat += 0.5 * dt * (se + sf)
         done += 1
         index, code = check(p.x, p.v, p.e, p.rho, lo, hi)
-    failure = None
-    if code:
-        failure = {"step": done, "time": done * dt, "particle": int(p.ids[index]), "reason": REASONS[code]}
-    return Outcome(done, int(pairs), impulse, heat, failure)
+    return _outcome(p, done, pairs, impulse, heat, index, code, dt)

@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def pair_ends(x, lo, hi, reach, end):
     """Fill ``end[i]`` (i < hi) with the first j > i such that x_j - x_i >= reach.
 
