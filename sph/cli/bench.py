@@ -13,7 +13,8 @@ from kernelsym.cli.common import (
     table,
 )
 
-HELP = "measure the solver's speed: speed-up over the reference, ns per pair up to N = 4e6, threads"
+HELP = ("measure the solver's speed: speed-up over the reference, ns per pair up to N = 4e6, 1 and 2 threads, "
+        "against a hand-written fixed-window loop, compile stages, machine load")
 
 
 def add_arguments(parser) -> None:
@@ -22,6 +23,12 @@ def add_arguments(parser) -> None:
     parser.add_argument("--steps", type=int, default=5, metavar="S", help="steps of the scaled runs (default 5)")
     parser.add_argument("--repeats", type=int, default=3, metavar="R", help="runs per figure, median (default 3)")
     add_kernel_arguments(parser, many=False)  # one kernel (default b-spline): an id, --expr or --file
+    parser.add_argument("--yardstick-particles", type=int, default=400_000, metavar="N",
+                        help="N of the 1/2-thread runs and of the fixed-window yardstick (default 400000; "
+                             "capped by --max-particles)")
+    parser.add_argument("--no-yardstick", action="store_true", help="leave out the 1/2-thread runs and the yardstick")
+    parser.add_argument("--no-compile", action="store_true",
+                        help="leave out the compile stages (three fresh processes with empty caches, ~10-20 s)")
     add_json_argument(parser)
 
 
@@ -38,6 +45,29 @@ def text(data: dict) -> str:
     if par:
         lines.append(f"parallel, N = {par['particles']}: 1 thread {par['run_s_1_thread']:.3f} s, 2 threads "
                      f"{par['run_s_2_threads']:.3f} s: speed-up {par['speedup']:.2f}")
+    for t, r in (data.get("threads") or {}).items():
+        lines.append(f"N = {r['particles']}, {t} thread(s): {r['ns_per_pair']:.2f} ns/pair, "
+                     f"{r['us_per_particle_step']:.4f} us/particle-step (cpu_s/run_s {r['cpu_over_run']:.2f})")
+    yard = data.get("yardstick")
+    if yard:
+        for key in ("1_thread", "2_threads"):
+            y = yard.get(key)
+            if y:
+                worst = max(y["max_relative_difference"].values())
+                lines.append(f"pair loops vs fixed-window yardstick, N = {yard['particles']}, {y['threads']} "
+                             "thread(s): "
+                             f"{y['solver_ns_per_pair']:.2f} vs {y['yardstick_ns_per_pair']:.2f} ns/pair, ratio "
+                             f"{y['ratio']:.3f} (rho, a, de agree to {worst:.1e})")
+    comp = data.get("compile")
+    if comp:
+        for label, key in (("empty caches", "cold"), (f"new kernel ({comp['new_kernel']})", "new_kernel_run"),
+                           ("warm", "warm")):
+            st = comp[key]
+            parts = ", ".join(f"{name} {st[name]['wall_s']:.2f}" for name in comp["stages"])
+            lines.append(f"compile, {label}: {st['process_wall_s']:.2f} s for the process ({parts})")
+    load = data.get("load")
+    if load:
+        lines.append(f"load averages {load['before']} before, {load['after']} after, on {load['cpu_count']} cores")
     lines.append(f"medians of {data['repeats']} runs; the machine may be shared (compare cpu_s with run_s)")
     return "\n".join(lines)
 
@@ -46,14 +76,16 @@ def run(args) -> int:
     """Measure and print (or write JSON)."""
     from sph.studies.bench import measure
 
-    for name in ("max_particles", "steps", "repeats"):
+    for name in ("max_particles", "steps", "repeats", "yardstick_particles"):
         value = getattr(args, name)
         if value is not None and value < 1:
             raise UsageError(f"--{name.replace('_', '-')} must be >= 1, got {value}")
     kernel = selected_kernels(args, default=("b-spline",), one=True)[0]
     progress(f"sph bench: timing {kernel.id} (numba vs reference, then N up to "
              f"{args.max_particles or 'the largest size'}); this takes a minute or more")
-    data = measure(kernel, steps=args.steps, max_particles=args.max_particles, repeats=args.repeats)
+    data = measure(kernel, steps=args.steps, max_particles=args.max_particles, repeats=args.repeats,
+                   yardstick_particles=None if args.no_yardstick else args.yardstick_particles,
+                   compile_stages=not args.no_compile)
     emit_json(data, args.json)
     if args.json != "-":
         print(text(data))

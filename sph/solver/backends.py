@@ -31,6 +31,18 @@ class Physics:
     beta: float
 
 
+def _first_class(dispatcher, ftype):
+    """``dispatcher`` compiled for ``ftype`` as a first-class function value whose address is looked up once.
+
+    (Passing the dispatcher itself makes numba look the address up on every call: ~0.1 ms each.)
+    """
+    from numba.core.types.function_type import CompileResultWAP
+
+    args = ftype.signature.args
+    dispatcher.compile(args)
+    return CompileResultWAP(dispatcher.overloads[args])
+
+
 class NumbaDerivatives:
     """The numba backend bound to one kernel's block functions and one particle count.
 
@@ -43,7 +55,8 @@ class NumbaDerivatives:
 
         self.physics = physics
         self.parallel = parallel
-        self.blocks = (loops.density_block, loops.force_block)
+        self.blocks = (_first_class(loops.density_block, passes.DENSITY_BLOCK),
+                       _first_class(loops.force_block, passes.FORCE_BLOCK))
         if parallel:
             import numba
 
