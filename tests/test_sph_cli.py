@@ -83,14 +83,35 @@ def test_paper_table_and_csv(capsys):
 
 
 def test_bench_data_with_a_small_cap():
-    data = bench.measure(max_particles=400, repeats=1, steps=2)
+    data = bench.measure(max_particles=400, repeats=1, steps=2, compile_stages=False)
     assert data["speedup_vs_reference"] > 0 and data["paper"]["pairs"] > 0
     (entry,) = data["runs"]
-    assert set(entry) >= {"particles", "steps", "run_s", "ns_per_pair", "ns_per_particle_step", "threads"}
+    assert set(entry) >= {"particles", "steps", "run_s", "ns_per_pair", "ns_per_particle_step", "threads",
+                          "us_per_particle_step", "cpu_s", "cpu_over_run"}
     assert entry["particles"] == 400 and entry["steps"] == 2 and entry["threads"] == 1
     assert entry["ns_per_pair"] * entry["pairs"] == pytest.approx(entry["run_s"] * 1e9)
     assert entry["ns_per_particle_step"] == pytest.approx(entry["run_s"] * 1e9 / 800)
+    assert entry["us_per_particle_step"] == pytest.approx(entry["ns_per_particle_step"] / 1000)
     assert data["parallel"]["particles"] == 400 and data["parallel"]["speedup"] > 0
+    assert sorted(data["threads"]) == ["1", "2"] and data["threads"]["2"]["threads"] == 2
+    yard = data["yardstick"]
+    assert yard["particles"] == 400 and sorted(k for k in yard if k.endswith(("thread", "threads"))) == [
+        "1_thread", "2_threads"]
+    for key in ("1_thread", "2_threads"):
+        y = yard[key]
+        assert y["ratio"] == pytest.approx(y["solver_ns_per_pair"] / y["yardstick_ns_per_pair"])
+        assert max(y["max_relative_difference"].values()) <= 1e-13 and y["pairs"] > 0
+    assert len(data["load"]["before"]) == 3 and len(data["load"]["after"]) == 3 and "compile" not in data
+
+
+def test_compile_stages_in_this_process():
+    """The stage timer (run by ``sph bench`` in fresh processes with empty caches); here warm."""
+    from sph.studies import compile_time
+
+    out = compile_time.stages("b-spline")
+    assert out["status"] == "ok"
+    for name in compile_time.STAGES:
+        assert out[name]["wall_s"] >= 0.0 and out[name]["cpu_s"] >= 0.0, name
 
 
 def test_bench_cli_bad_cap(capsys):

@@ -66,6 +66,7 @@ class NumbaDerivatives:
         self.P, self.c = np.empty(size), np.empty(size)
         self.end = np.empty(size, dtype=np.int64)
         self.buffers = None
+        self.widened = 0  # how often the buffers had to be replaced by wider ones (tests)
         self._fresh = passes.buffers
 
     def _buffers(self, p):
@@ -85,6 +86,7 @@ class NumbaDerivatives:
             if pairs >= 0:
                 return pairs
             self.buffers = self._fresh(p.hi, widest)
+            self.widened += 1
 
     def advance(self, p, dt: float, steps: int):
         """The whole time loop in compiled code (:func:`sph.solver.integrate.advancer`).
@@ -107,6 +109,7 @@ class NumbaDerivatives:
                 done, pairs, impulse, heat = state[:4]
                 return int(done), int(pairs), impulse, heat, index, code
             self.buffers = self._fresh(p.hi, index)
+            self.widened += 1
 
 
 def make(name: str, nk, physics: Physics, size: int, parallel: bool = False):
