@@ -5,7 +5,9 @@ already imported: ``sys.modules``) as globals, so numba inlines them and caches 
 loops on disk (``cache=True``).
 The file lives next to the kernel's module (codegen's cache directory), is named by a
 digest of its own text (deterministic; a new template or kernel gives a new file, an
-existing file is never rewritten, so numba's cache stays valid) and is written atomically.
+intact file is never rewritten, so numba's cache stays valid) and is written through the one
+writer of generated files (:func:`kernelsym.outfiles.write_generated`: verified against the digest
+in its name, replaced atomically when damaged).
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
-from kernelsym.outfiles import write_atomic
+from kernelsym.outfiles import write_generated
 
 BINDING = "kernel_w = kernel_dw = None  # KERNEL-BINDING"
 
@@ -40,12 +42,6 @@ def render(nk) -> str:
     return header + template.replace(BINDING, binding)
 
 
-def _write_once(path: Path, text: str) -> None:
-    if path.exists() and path.read_text(encoding="utf-8") == text:
-        return
-    write_atomic(path, text)
-
-
 def _load(name: str, path: Path) -> ModuleType:
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
@@ -65,5 +61,5 @@ def loop_module(nk) -> ModuleType:
     if name in sys.modules:
         return sys.modules[name]
     path = Path(nk.module_path).parent / f"{name}.py"
-    _write_once(path, text)
+    write_generated(path, text)  # verified against the digest in its name; rewritten only if damaged
     return _load(name, path)

@@ -189,7 +189,7 @@ def measure(kernel="b-spline", steps: int = 5, max_particles: int | None = None,
         from kernelsym import catalogue
         from sph.studies import compile_time
 
-        first = data["kernel"] if data["kernel"] in catalogue.CATALOGUE else "b-spline"  # fresh processes: by id
+        first = data["kernel"] if data["kernel"] in catalogue.ids() else "b-spline"  # fresh processes: by id
         data["compile"] = compile_time.measure(first, "q-spline" if first != "q-spline" else "b-spline")
     data["load"] = {"before": load_before, "after": _load(), "cpu_count": os.cpu_count()}
     return data
