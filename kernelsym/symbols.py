@@ -4,3 +4,8 @@ import sympy as sp
 
 #: q = r/h, the dimensionless distance; non-negative, so ``Abs(q)`` simplifies to ``q``.
 q = sp.Symbol("q", nonnegative=True)
+
+
+def parameter(name: str) -> sp.Symbol:
+    """The symbol of a declared family parameter (real; see :func:`kernelsym.parse.parse_parameters`)."""
+    return sp.Symbol(name, real=True)

@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 from kernelsym import parse
 from kernelsym.errors import KernelError
 from kernelsym.parse import parse_expression, parse_support
-from kernelsym.symbols import q
+from kernelsym.symbols import parameter, q
 
 SETTINGS = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -187,6 +187,59 @@ def test_message_names_token_and_whitelist():
         parse_expression("q ^ 2")
 
 
+# --- declared parameters (families, kernelsym design) -----------------------------------------------
+
+
+def test_declared_parameters_become_real_symbols():
+    b = parameter("b")
+    expected = (1 - q / 2) ** 3 * (1 + sp.Rational(3, 2) * q + b * q**2)
+    assert parse_expression("(1 - q/2)**3*(1 + 3*q/2 + b*q**2)", "b") == expected
+    assert parse_expression("a*q + beta2", ("a", "beta2")) == parameter("a") * q + parameter("beta2")
+    assert parse_expression("Piecewise((a - q, q < 1), (0, True))", "a, b") == sp.Piecewise(
+        (parameter("a") - q, q < 1), (0, True))
+    assert b.is_real and parse_expression("Abs(b)**2", "b") == b**2
+
+
+@pytest.mark.parametrize(
+    ("text", "params", "token"),
+    [
+        ("a*q + c", "a,b", "unknown name 'c' at column 7: only the symbol q, the declared parameters a, b,"),
+        ("b*q", "", "unknown name 'b' at column 1: only the symbol q, the constants"),
+        ("b(q)", "b", "calling 'b' at column 1 is not allowed: 'b' is not a function"),
+        ("b.real", "b", "attribute access '.real' at column 2"),
+        ("__import__('os')", "a", "unknown function '__import__'"),
+    ],
+)
+def test_undeclared_names_are_refused_with_the_token(text, params, token):
+    with pytest.raises(KernelError) as info:
+        parse_expression(text, params)
+    assert token in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("params", "message"),
+    [
+        ("q", "'q' is reserved"),
+        ("exp", "'exp' is reserved"),
+        ("Piecewise", "'Piecewise' is reserved"),
+        ("lambda", "'lambda' is reserved"),
+        ("pi", "'pi' is reserved"),
+        ("_a", "'_a' is not allowed"),
+        ("__class__", "'__class__' is not allowed"),
+        ("a.b", "'a.b' is not allowed"),
+        ("a,a", "'a' is declared twice"),
+        ("a,,b", "'' is not allowed"),
+        (",".join(f"p{i}" for i in range(9)), "9 parameters declared: at most 8"),
+        (["a", 1], "parameters must be names"),
+    ],
+)
+def test_bad_parameter_names_are_refused(params, message):
+    with pytest.raises(KernelError) as info:
+        parse_expression("q", params)
+    assert message in str(info.value)
+    assert "\n" not in str(info.value)
+
+
 def test_non_text_is_rejected():
     with pytest.raises(KernelError, match="text"):
         parse_expression(3)
@@ -297,11 +350,11 @@ def no_code_evaluation():
         yield calls
 
 
-def parse_safely(text):
+def parse_safely(text, params=()):
     """Parse ``text``; return the result or the KernelError, after checking no code ran."""
     with no_code_evaluation() as calls:
         try:
-            result = parse_expression(text)
+            result = parse_expression(text, params)
         except KernelError as exc:
             result = exc
     assert calls == []
@@ -309,7 +362,7 @@ def parse_safely(text):
         assert "\n" not in str(result)
     else:
         assert isinstance(result, sp.Expr)
-        assert result.free_symbols <= {q}
+        assert result.free_symbols <= {q, *(parameter(name) for name in params)}
     return result
 
 
@@ -455,6 +508,25 @@ def test_hostile_token_soup_only_raises_kernel_error(parts):
     parse_safely("".join(token + gap for token, gap in parts))
 
 
+#: declared parameters for the soup: 'x' and 'e' of TOKENS become allowed names, 'os' and the rest stay refused
+SOUP_PARAMS = ("x", "e", "b")
+
+
+@SETTINGS
+@given(st.lists(st.tuples(st.sampled_from(TOKENS + ["b", "b2"]), st.sampled_from(["", " "])), max_size=30))
+def test_hostile_token_soup_with_parameters_only_raises_kernel_error(parts):
+    result = parse_safely("".join(token + gap for token, gap in parts), SOUP_PARAMS)
+    if isinstance(result, KernelError) and "unknown name" in str(result):
+        name = str(result).split("'")[1]
+        assert name not in SOUP_PARAMS + ("q", "pi", "E")
+        assert "the declared parameters x, e, b" in str(result)
+
+
+def test_hostile_examples_run_nothing_with_parameters():
+    for text, _ in REJECTED:
+        assert isinstance(parse_safely(text, ("a", "b")), KernelError)
+
+
 # --- round trip against a reference SymPy build -----------------------------------------------------
 
 FUNCTIONS = [
@@ -471,6 +543,7 @@ FUNCTIONS = [
 OPERATORS = [("+", operator.add), ("-", operator.sub), ("*", operator.mul), ("/", operator.truediv)]
 LEAVES = st.one_of(
     st.just(("q", q)),
+    st.just(("b", parameter("b"))),
     st.just(("pi", sp.pi)),
     st.integers(0, 9).map(lambda n: (str(n), sp.Integer(n))),
     st.sampled_from(["0.5", "1.25", "0.7", "2.5", "0.125"]).map(lambda t: (t, sp.Rational(t))),
@@ -497,14 +570,14 @@ PIECEWISE = st.tuples(EXPRESSIONS, EXPRESSIONS, st.sampled_from(["0.5", "1", "2"
 
 
 def _value_at_07(expr):
-    return complex(sp.N(expr.subs(q, sp.Rational(7, 10)), 30))
+    return complex(sp.N(expr.subs({q: sp.Rational(7, 10), parameter("b"): sp.Rational(-3, 10)}), 30))
 
 
 @SETTINGS
 @given(st.one_of(EXPRESSIONS, PIECEWISE))
 def test_round_trip_matches_reference(pair):
     text, reference = pair
-    result = parse_safely(text)
+    result = parse_safely(text, ("b",))
     if reference.has(sp.zoo, sp.nan, sp.oo, -sp.oo, sp.I):
         assert isinstance(result, KernelError)
         return

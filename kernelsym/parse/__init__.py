@@ -8,7 +8,7 @@ This module never evaluates user text.  It only lets Python's parser build a syn
 (``ast.parse(text, mode="eval")``, which executes nothing) and then walks that tree
 (:mod:`kernelsym.parse.astbuild`) with an explicit whitelist (:mod:`kernelsym.parse.whitelist`), building SymPy
 objects directly: the symbol ``q``, the constants ``pi`` and ``E``, int and decimal literals (made
-exact: ``0.5`` becomes ``1/2``), ``+ - * / **``, calls of a fixed set of functions, and
+exact: ``0.5`` becomes ``1/2``), parameter names the caller declares (``params``), ``+ - * / **``, calls of a fixed set of functions, and
 ``Piecewise((expr, condition), ...)`` with comparisons in the conditions.  Every other node
 (attributes, subscripts, lambdas, comprehensions, strings, keyword arguments, ...) is refused with
 a one-line :class:`~kernelsym.errors.KernelError` naming the token and its column.
@@ -32,24 +32,27 @@ from kernelsym.errors import KernelError
 from kernelsym.parse.astbuild import build
 from kernelsym.parse.limits import MAX_DEPTH, short, too_large
 from kernelsym.parse.timelimit import OutOfTime, time_limit
-from kernelsym.parse.whitelist import ALLOWED
-from kernelsym.symbols import q
+from kernelsym.parse.whitelist import MAX_PARAMETERS, PARAMETER_NAME, allowed, reserved
+from kernelsym.symbols import parameter, q
 
-__all__ = ["parse_expression", "parse_support"]
+__all__ = ["parse_expression", "parse_parameters", "parse_support"]
 
 _MAX_LENGTH = 2000
 _MAX_SECONDS = 5.0  # wall-clock limit on building, for SymPy's slow assumption queries (main thread only)
 _NOT_FINITE = (sp.zoo, sp.nan, sp.oo, -sp.oo, sp.I)
 
 
-def parse_expression(text: str) -> sp.Expr:
-    """Parse a kernel expression in ``q`` without evaluating any code.
+def parse_expression(text: str, params=()) -> sp.Expr:
+    """Parse a kernel expression in ``q`` (and declared parameters) without evaluating any code.
 
     Parameters
     ----------
     text : str
         Python-syntax expression such as ``"2/3 - q**2 + 0.5*q**3"`` or
         ``"Piecewise((1 - q, 0 <= q < 1), (0, True))"``.
+    params : str or sequence of str, optional
+        Names of family parameters allowed beside ``q``, e.g. ``"a,b"`` or ``("a", "b")``: they become
+        real symbols (:func:`kernelsym.symbols.parameter`). Any other name is still refused.
 
     Returns
     -------
@@ -62,16 +65,18 @@ def parse_expression(text: str) -> sp.Expr:
         If the text is not valid, uses anything outside the whitelist, is too long or too
         deeply nested, or would produce numbers too large to compute.
     """
+    names = parse_parameters(params)
+    symbols = {name: parameter(name) for name in names}
     source = _checked_text(text)
     tree = _syntax_tree(source)
     try:
         with time_limit(_MAX_SECONDS):
-            expr = build(tree.body, source)
+            expr = build(tree.body, source, symbols)
             oversized = too_large(expr)
     except OutOfTime:
         raise KernelError(f"'{short(source)}' took over {_MAX_SECONDS:g} s to build: write it more simply") from None
-    if not isinstance(expr, sp.Expr) or not expr.free_symbols <= {q}:
-        raise KernelError(f"'{short(source)}' is not an expression in q: {ALLOWED}")
+    if not isinstance(expr, sp.Expr) or not expr.free_symbols <= {q, *symbols.values()}:
+        raise KernelError(f"'{short(source)}' is not an expression in q: {allowed(names)}")
     if oversized:
         raise KernelError(f"'{short(source)}' makes numbers or powers too large: write it in a simpler form")
     if expr.has(*_NOT_FINITE):
@@ -80,6 +85,32 @@ def parse_expression(text: str) -> sp.Expr:
             "log(0), the root of a negative number or a Piecewise with no true condition"
         )
     return expr
+
+
+def parse_parameters(params) -> tuple[str, ...]:
+    """Check declared parameter names (``"a,b"`` or a sequence) and return them as a tuple.
+
+    A name is a letter followed by letters or digits (at most 16 characters), not ``q``, ``pi``, ``E``,
+    a whitelisted function, ``Piecewise`` or a Python keyword; at most :data:`MAX_PARAMETERS`, no repeats.
+    """
+    if isinstance(params, str):
+        params = [p.strip() for p in params.split(",")] if params.strip() else []
+    if not isinstance(params, list | tuple) or not all(isinstance(p, str) for p in params):
+        raise KernelError("parameters must be names, e.g. 'a,b'")
+    names = tuple(params)
+    for name in names:
+        if not PARAMETER_NAME.fullmatch(name):
+            raise KernelError(f"parameter name '{short(name)}' is not allowed: use a letter followed by letters or "
+                              "digits (at most 16), e.g. a, b2, beta")
+        if reserved(name):
+            raise KernelError(f"parameter name '{name}' is reserved (q, pi, E, the functions, Piecewise and "
+                              "Python keywords): choose another name")
+    if len(set(names)) != len(names):
+        twice = next(n for n in names if names.count(n) > 1)
+        raise KernelError(f"parameter '{twice}' is declared twice: declare each name once")
+    if len(names) > MAX_PARAMETERS:
+        raise KernelError(f"{len(names)} parameters declared: at most {MAX_PARAMETERS} are allowed")
+    return names
 
 
 def parse_support(text: str) -> sp.Expr:

@@ -2,7 +2,7 @@
 
 :func:`build` walks the tree of ``ast.parse(text, mode="eval")`` and dispatches on the node type
 through one table, :data:`_HANDLERS`: a node type without a handler there is refused.  Allowed are
-the names ``q``, ``pi`` and ``E``, int and decimal literals (made exact: ``0.5`` becomes ``1/2``),
+the names ``q``, ``pi`` and ``E`` (and the parameters the caller declares), int and decimal literals (made exact: ``0.5`` becomes ``1/2``),
 ``+ - * / **``, calls of the whitelisted functions, and ``Piecewise((expr, condition), ...)`` whose
 conditions are comparisons joined by and/or/&/|, or ``True``.  Every refusal is a one-line
 :class:`~kernelsym.errors.KernelError` naming the token and its column.  What is allowed is listed
@@ -24,16 +24,21 @@ __all__ = ["build"]
 _DECIMAL = re.compile(r"(\d*)(?:\.(\d*))?(?:[eE]([+-]?\d+))?")
 
 
-def build(node: ast.AST, source: str):
-    """Build the SymPy object of ``node``, the body of ``ast.parse(source, mode="eval")``."""
-    return _Builder(source).build(node)
+def build(node: ast.AST, source: str, parameters: dict | None = None):
+    """Build the SymPy object of ``node``, the body of ``ast.parse(source, mode="eval")``.
+
+    ``parameters`` maps declared parameter names to their SymPy symbols (names beside ``q``, ``pi``, ``E``).
+    """
+    return _Builder(source, parameters or {}).build(node)
 
 
 class _Builder:
     """The state of one build: the source (for messages) and the counts the limits bound."""
 
-    def __init__(self, source: str):
+    def __init__(self, source: str, parameters: dict):
         self.source = source
+        self.names = {**whitelist.NAMES, **parameters}
+        self.allowed = whitelist.allowed(tuple(parameters))
         self.lines = source.splitlines() or [""]
         self.depth = 0
         self.comparisons = 0
@@ -63,8 +68,8 @@ class _Builder:
     def token(self, node: ast.AST) -> str:
         return short(ast.get_source_segment(self.source, node) or type(node).__name__)
 
-    def refuse(self, node: ast.AST, what: str, why: str = whitelist.ALLOWED) -> KernelError:
-        return KernelError(f"{what} at {self.where(node)} is not allowed: {why}")
+    def refuse(self, node: ast.AST, what: str, why: str | None = None) -> KernelError:
+        return KernelError(f"{what} at {self.where(node)} is not allowed: {why or self.allowed}")
 
     # --- dispatch ---
 
@@ -107,11 +112,11 @@ class _Builder:
     # --- one handler per allowed node type ---
 
     def on_name(self, node: ast.Name):
-        if node.id in whitelist.NAMES:
-            return whitelist.NAMES[node.id]
+        if node.id in self.names:
+            return self.names[node.id]
         if node.id in whitelist.FUNCTIONS or node.id == "Piecewise":
             raise self.refuse(node, f"function name '{node.id}' without a call", f"call it, e.g. {node.id}(q)")
-        raise KernelError(f"unknown name '{node.id}' at {self.where(node)}: {whitelist.ALLOWED}")
+        raise KernelError(f"unknown name '{node.id}' at {self.where(node)}: {self.allowed}")
 
     def on_constant(self, node: ast.Constant):
         value = node.value
@@ -202,9 +207,9 @@ class _Builder:
     def function(self, node: ast.Call, name: str):
         """The whitelisted SymPy function ``name``, after checking the number of arguments and costly calls."""
         if name not in whitelist.FUNCTIONS:
-            if name in whitelist.NAMES:
+            if name in self.names:
                 raise self.refuse(node, f"calling '{name}'", f"'{name}' is not a function")
-            raise KernelError(f"unknown function '{name}' at {self.where(node)}: {whitelist.ALLOWED}")
+            raise KernelError(f"unknown function '{name}' at {self.where(node)}: {self.allowed}")
         function, least, most = whitelist.FUNCTIONS[name]
         if not least <= len(node.args) <= most:
             count = f"{least}" if least == most else f"{least} to {most}"
@@ -222,7 +227,7 @@ class _Builder:
     def on_attribute(self, node: ast.Attribute):
         dot = max(node.col_offset, (node.end_col_offset or 0) - len(node.attr) - 1)
         raise KernelError(
-            f"attribute access '.{node.attr}' at {self.where(node, dot)} is not allowed: {whitelist.ALLOWED}"
+            f"attribute access '.{node.attr}' at {self.where(node, dot)} is not allowed: {self.allowed}"
         )
 
     # --- Piecewise and its conditions ---

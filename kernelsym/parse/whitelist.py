@@ -5,7 +5,9 @@ rest, naming it with :func:`describe`): a new function or operator is allowed by
 """
 
 import ast
+import keyword
 import operator
+import re
 
 import sympy as sp
 
@@ -27,6 +29,24 @@ ALLOWED = (
     + ", ".join(sorted(FUNCTIONS, key=str.lower))
     + " and Piecewise((expr, condition), ...) are allowed"
 )
+#: a declared parameter name (e.g. ``a``, ``b2``, ``beta``): letters and digits, a letter first
+PARAMETER_NAME = re.compile(r"[A-Za-z][A-Za-z0-9]{0,15}")
+MAX_PARAMETERS = 8
+
+
+def allowed(params: tuple[str, ...] = ()) -> str:
+    """The whitelist sentence of error messages, naming the declared parameters if there are any."""
+    if not params:
+        return ALLOWED
+    return ALLOWED.replace("only the symbol q,", f"only the symbol q, the declared parameters {', '.join(params)},")
+
+
+def reserved(name: str) -> bool:
+    """True for names a parameter may not take: q, pi, E, the functions, Piecewise and Python's keywords."""
+    return (name in NAMES or name in FUNCTIONS or name in ("Piecewise", "True", "False", "None")
+            or keyword.iskeyword(name))
+
+
 ARITHMETIC = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv}
 BAD_OPERATORS = {ast.FloorDiv: "//", ast.Mod: "%", ast.MatMult: "@", ast.LShift: "<<", ast.RShift: ">>"}
 COMPARISONS = {ast.Lt: sp.Lt, ast.LtE: sp.Le, ast.Gt: sp.Gt, ast.GtE: sp.Ge}
