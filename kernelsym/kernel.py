@@ -110,6 +110,9 @@ class Kernel:
         The kernel's number in the paper's Table 1 (1-10), if it is one of them.
     references : tuple of str
         Where the kernel comes from.
+    provenance : tuple of (str, str)
+        How a designed kernel was made (``kernelsym design``: family, constraints, objective, search),
+        as (key, text) pairs; empty for other kernels.
     """
 
     id: str
@@ -118,11 +121,13 @@ class Kernel:
     support: sp.Expr
     number: int | None = None
     references: tuple[str, ...] = ()
+    provenance: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self):
         object.__setattr__(self, "support", _as_support(self.support))
         object.__setattr__(self, "w", sp.sympify(self.w))
         object.__setattr__(self, "references", tuple(self.references))
+        object.__setattr__(self, "provenance", tuple((str(k), str(v)) for k, v in self.provenance))
         extra = self.w.free_symbols - {q}
         if extra:
             names = ", ".join(sorted(str(s) for s in extra))
@@ -134,7 +139,7 @@ class Kernel:
 
     @classmethod
     def from_expression(cls, text: str, support, name: str | None = None, id: str | None = None,
-                        references=()) -> Kernel:
+                        references=(), provenance=()) -> Kernel:
         """A user kernel from the text of w(q), parsed safely (never ``eval``-ed).
 
         To normalise the shape, pass the result to :func:`kernelsym.analysis.normalised`
@@ -143,7 +148,8 @@ class Kernel:
         from kernelsym.parse import parse_expression
 
         name = name or "user kernel"
-        return cls(id or slug(name), name, parse_expression(text), support, references=references)
+        return cls(id or slug(name), name, parse_expression(text), support, references=references,
+                   provenance=provenance)
 
     @property
     def compact(self) -> bool:
@@ -177,7 +183,7 @@ class Kernel:
     def scaled(self, factor: sp.Expr, id: str | None = None, name: str | None = None) -> Kernel:
         """The same kernel with w multiplied by ``factor`` (e.g. its sigma_d)."""
         return Kernel(id or self.id, name or self.name, factor * self.w, self.support,
-                      self.number, self.references)
+                      self.number, self.references, self.provenance)
 
     def __str__(self) -> str:
         return f"{self.name} [{self.id}]"

@@ -9,13 +9,18 @@ Example::
     normalise = true              # optional: multiply by the exact sigma_1
     references = ["Wendland (1995)"]
 
+    [design]                      # optional: how the kernel was made (kernelsym design writes it)
+    family = "w(q) = ... on [0, 2)"
+
 The expression is parsed by :mod:`kernelsym.parse` (never ``eval``-ed). This module
 parses text (:func:`loads`) and reads files (:func:`read`); every value's type is checked
-(TOML's own types, :mod:`tomllib`), so ``normalise = "false"`` is an error, not true.
+(TOML's own types, :mod:`tomllib`), so ``normalise = "false"`` is an error, not true;
+:func:`dumps` writes the text of a kernel file (``kernelsym design``).
 """
 
 from __future__ import annotations
 
+import json
 import math
 import tomllib
 from pathlib import Path
@@ -24,7 +29,7 @@ from kernelsym.analysis.normalise import normalised
 from kernelsym.errors import KernelError
 from kernelsym.kernel import Kernel
 
-_KEYS = {"name", "id", "support", "w", "normalise", "references"}
+_KEYS = {"name", "id", "support", "w", "normalise", "references", "design"}
 _MAX_BYTES = 1_000_000
 
 
@@ -67,6 +72,14 @@ def _references(data: dict, source: str) -> tuple[str, ...]:
     return tuple(refs)
 
 
+def _design(data: dict, source: str) -> tuple[tuple[str, str], ...]:
+    """The optional ``[design]`` table (how a designed kernel was made) as (key, text) pairs."""
+    design = data.get("design", {})
+    if not isinstance(design, dict) or not all(isinstance(v, str) for v in design.values()):
+        raise KernelError(f"{source}: [design] must be a table of strings (key = \"text\")")
+    return tuple(design.items())
+
+
 def loads(text: str, source: str = "<kernel file>") -> Kernel:
     """The :class:`Kernel` described by the TOML ``text``; every value type-checked (one-line KernelError)."""
     try:
@@ -82,7 +95,8 @@ def loads(text: str, source: str = "<kernel file>") -> Kernel:
     normalise = data.get("normalise", False)
     if not isinstance(normalise, bool):
         raise KernelError(f"{source}: 'normalise' must be true or false (without quotes), got {normalise!r}")
-    kernel = Kernel.from_expression(w, support, name=name, id=kernel_id, references=_references(data, source))
+    kernel = Kernel.from_expression(w, support, name=name, id=kernel_id, references=_references(data, source),
+                                    provenance=_design(data, source))
     return normalised(kernel, 1) if normalise else kernel
 
 
@@ -100,3 +114,22 @@ def read(path: str | Path) -> Kernel:
     except UnicodeDecodeError as exc:
         raise KernelError(f"kernel file {str(path)!r} is not UTF-8 text (byte {exc.start}): save it as UTF-8") from None
     return loads(text, source=str(path))
+
+
+def _string(text: str) -> str:
+    """A TOML basic string (JSON's escapes are TOML's for these characters)."""
+    return json.dumps(str(text), ensure_ascii=False)
+
+
+def dumps(name: str, support: str, w: str, normalise: bool = True, id: str | None = None, references=(),
+          design=()) -> str:
+    """The TOML text of a kernel file that :func:`loads` reads back; ``design`` is (key, text) pairs."""
+    lines = [f"name = {_string(name)}"]
+    if id is not None:
+        lines.append(f"id = {_string(id)}")
+    lines += [f"support = {_string(support)}", f"w = {_string(w)}", f"normalise = {'true' if normalise else 'false'}"]
+    if references:
+        lines.append(f"references = [{', '.join(_string(r) for r in references)}]")
+    if design:
+        lines += ["", "[design]"] + [f"{key} = {_string(text)}" for key, text in design]
+    return "\n".join(lines) + "\n"

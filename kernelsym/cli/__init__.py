@@ -17,6 +17,7 @@ COMMANDS = {
     "report": "kernelsym.cli.report",
     "dispersion": "kernelsym.cli.dispersion",
     "export": "kernelsym.cli.export",
+    "design": "kernelsym.cli.design",
 }
 
 

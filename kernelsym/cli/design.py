@@ -1,0 +1,98 @@
+"""``kernelsym design``: the best kernel of a symbolic family under exact constraints (see docs/design.md).
+
+The work is :func:`kernelsym.design.design`; this module parses the options, checks the output
+paths before computing, prints a summary or the JSON and writes the kernel file.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from kernelsym.cli.common import EXIT_OK, add_json_argument, emit_json, table, write_atomic
+from kernelsym.errors import KernelError
+
+HELP = "kernel design: the best kernel of a family w(q; a, b, ...) under exact constraints, by l1/l2"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--family", metavar="TEXT", required=True,
+                        help="the family w(q; params), e.g. '(1 - q/2)**3*(1 + 3*q/2 + b*q**2)'")
+    parser.add_argument("--support", metavar="R", required=True, help="the support radius R (finite)")
+    parser.add_argument("--params", metavar="A,B", required=True, help="the parameter names used in --family")
+    parser.add_argument("--bounds", metavar="A=LO:HI,...", help="search bounds of the parameters left free")
+    parser.add_argument("--require", metavar="C", action="append", default=[],
+                        help="constraints (repeatable or comma-separated): normalised (always), criterion2, "
+                             "continuity=Ck, moment2=0, positive, fourier-nonnegative=D, dispersion-stable=A:B")
+    parser.add_argument("--objective", metavar="EXPR", default="l1",
+                        help="l1, l2, l1+l2 or an expression in l1 and l2 (default l1)")
+    parser.add_argument("--step", metavar="DELTA", type=float, default=0.01,
+                        help="grid spacing of the criteria, as in 'kernelsym criteria' (default 0.01)")
+    parser.add_argument("--name", metavar="NAME", default="designed kernel", help="name of the designed kernel")
+    parser.add_argument("--out", metavar="FILE.toml", help="write the designed kernel as a kernel file")
+    add_json_argument(parser)
+
+
+def _check_writable(path: str | None, option: str) -> None:
+    """Refuse an output path that cannot be written, before any work is done."""
+    if path is None or path == "-":
+        return
+    target = Path(path)
+    if target.is_dir():
+        raise KernelError(f"{option} {path!r} is a directory: give a file name")
+    parent = target.parent if str(target.parent) else Path(".")
+    if not parent.is_dir():
+        raise KernelError(f"{option} {path!r}: the directory {str(parent)!r} does not exist; create it first")
+    if not os.access(parent, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
+        raise KernelError(f"{option} {path!r} is not writable: choose another path")
+
+
+def summary(data: dict, out: str | None) -> str:
+    """The human-readable result."""
+    rows = []
+    for name, p in data["params"].items():
+        how = {"optimised": f"optimised in [{', '.join(p['bounds'])}]" if p["bounds"] else "optimised",
+               "fixed": f"fixed by {' and '.join(p['fixed_by'])}",
+               "dependent": f"= {p['expression']} ({' and '.join(p['fixed_by'])})"}[p["role"]]
+        rows.append([name, p["written"], how])
+    checks = [[c["name"], c["kind"], "holds" if c["holds"] else "FAILS", c["check"]] for c in data["constraints"]]
+    search = data["search"]
+    rate = data["evaluations_per_second"]
+    lines = [f"family w(q) = {data['family']} on [0, {data['support']})", "",
+             table(rows, ["parameter", "value", "how"]), "",
+             f"objective {data['objective_name']} = {data['objective']:.6e} (l1 = {data['l1']:.6e}, "
+             f"l2 = {data['l2']:.6e}; kernelsym criteria of the result)", "",
+             table(checks, ["constraint", "kind", "result", "checked by"]), "",
+             f"search: {search['method']}; {search['agreed']} of {search['starts']} starts agreed",
+             f"{data['evaluations']} evaluations"
+             + (f", {rate:.0f} per second" if rate else "") + f"; family compiled once in {data['compile_seconds']:.2f} s"]
+    if out:
+        lines.append(f"wrote {out}")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from kernelsym.cli.analyse import record
+    from kernelsym.design import design
+    from kernelsym.design.result import kernel_file, to_json
+
+    _check_writable(args.out, "--out")
+    _check_writable(args.json, "--json")
+    result = design(args.family, args.support, args.params, bounds=args.bounds, require=args.require,
+                    objective=args.objective, name=args.name, step=args.step)
+    data = to_json(result)
+    data["kernel"] = record(result.kernel, 1)
+    data["out"] = args.out
+    failed = [c["name"] for c in data["constraints"] if not c["holds"]]
+    if failed:
+        raise KernelError(f"infeasible constraints: the best kernel found fails the exact check of "
+                          f"{', '.join(failed)} (see --json for the values); relax the bounds or the constraints")
+    if args.out:
+        try:
+            write_atomic(args.out, kernel_file(result))
+        except OSError as exc:
+            raise KernelError(f"cannot write {args.out!r}: {exc.strerror or exc}") from None
+    emit_json(data, args.json)
+    if args.json != "-":
+        print(summary(data, args.out))
+    return EXIT_OK
