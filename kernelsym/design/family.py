@@ -51,7 +51,7 @@ class Family:
 
     def kernel(self, values: dict, name: str, id: str | None = None, provenance=()) -> Kernel:
         """The (bare, unnormalised) kernel with every parameter replaced by an exact value."""
-        w = self.w.subs({s: sp.nsimplify(values[s]) for s in self.params})
+        w = self.w.subs({s: sp.sympify(values[s]) for s in self.params})
         return Kernel(id or _slug(name), name, w, self.support, provenance=tuple(provenance))
 
 

@@ -48,7 +48,7 @@ def _values(fam, cand) -> dict:
     free = {s: _rounded(float(x)) for s, x in zip(cand.free, cand.result.x, strict=True)}
     values = dict(free)
     for s, expr in cand.branch.fixed.items():
-        values[s] = sp.nsimplify(sp.simplify(expr.subs(free)))
+        values[s] = sp.expand(expr.subs(free))  # exact: the rounded values are rationals
     return {s: values[s] for s in fam.params}
 
 

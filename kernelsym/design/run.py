@@ -148,13 +148,18 @@ class _Candidate:
     compile_seconds: float
 
 
+def _reduced(fam: Family, branch: Branch):
+    """The pieces with the fixed parameters substituted, and their exact normalisation integral."""
+    pieces = tuple(p.__class__(p.lo, p.hi, sp.expand(p.expr.subs(branch.fixed))) for p in fam.pieces)
+    return pieces, _normalisation(pieces, branch.free)
+
+
 def _problem(fam: Family, branch: Branch, bounds: dict, reqs, objective, g, margin: float, counter: dict):
     """The compiled family of one branch and its search :class:`Problem`."""
     from kernelsym.numeric.familygen import numeric_family
 
     free = branch.free
-    pieces = tuple(p.__class__(p.lo, p.hi, sp.expand(p.expr.subs(branch.fixed))) for p in fam.pieces)
-    integral = _normalisation(pieces, free)
+    pieces, integral = _reduced(fam, branch)
     started = time.perf_counter()
     code = numeric_family(fam.text, [(p.lo, p.hi, p.expr) for p in pieces], free, fam.support, integral)
     s, alpha = np.ascontiguousarray(g.s), np.ascontiguousarray(g.alpha)
@@ -222,6 +227,16 @@ def design(text: str, support, params, bounds: str | None = None, require=(), ob
             fixed = ", ".join(s.name for s in b.fixed) or "none"
             raise KernelError(f"parameter(s) {', '.join(unbounded)} are not fixed by the equations (they fix: "
                               f"{fixed}): give --bounds {unbounded[0]}=LO:HI for the search")
+    for b in usable:
+        if b.free:
+            from kernelsym.design.search import _scan_points
+
+            lo = np.array([float(box[v][0]) for v in b.free])
+            hi = np.array([float(box[v][1]) for v in b.free])
+            points = _scan_points(lo, hi)[0]
+        else:
+            points = np.zeros((1, 0))
+        _check_normalisation(_reduced(fam, b)[1], b.free, box, points)
     inequalities = [r for r in reqs if r.kind == "inequality"]
     best = None
     errors = []
@@ -231,18 +246,13 @@ def design(text: str, support, params, bounds: str | None = None, require=(), ob
             try:
                 problem, code, integral, compiled = _problem(fam, b, box, inequalities, objective_fn, g, margin,
                                                              counter)
-                if margin == 0.0:
-                    from kernelsym.design.search import _scan_points
-
-                    points = _scan_points(problem.lo, problem.hi)[0] if b.free else np.zeros((1, 0))
-                    _check_normalisation(integral, b.free, box, points)
                 result = search(problem)
             except KernelError as exc:
                 errors.append(str(exc))
                 break
             cand = _Candidate(b, result, margin, code, problem, b.free, counter, compiled)
             done = finish(fam, reqs, box, objective_name, g, cand, len(branches), groups, name, objective_fn)
-            if all(c["holds"] for c in done.checks) or margin == MARGINS[-1]:
+            if not inequalities or all(c["holds"] for c in done.checks) or margin == MARGINS[-1]:
                 if best is None or done.objective < best.objective:
                     best = done
                 break

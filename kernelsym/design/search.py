@@ -107,6 +107,28 @@ def _infeasible(problem: Problem, points: np.ndarray) -> str:
             "the scan, never all at once)")
 
 
+def _worst(problem: Problem, x) -> float:
+    """The largest violation of any constraint at x (0 where all hold), for phase 1."""
+    x = np.clip(x, problem.lo, problem.hi)
+    return max(0.0, -min(violation(problem, x).values()))
+
+
+def _restore(problem: Problem, points: np.ndarray) -> list[np.ndarray]:
+    """Phase 1: from the least violating scan points, minimise the violation; the feasible points reached."""
+    from scipy.optimize import minimize
+
+    worst = np.array([_worst(problem, x) for x in points])
+    found = []
+    for i in np.argsort(worst, kind="stable")[:STARTS]:
+        res = minimize(lambda x: _worst(problem, x), points[i], method="Nelder-Mead",
+                       bounds=list(zip(problem.lo, problem.hi, strict=True)),
+                       options={"xatol": 1e-10, "fatol": 0.0, "maxfev": 400})
+        x = np.clip(res.x, problem.lo, problem.hi)
+        if _feasible(problem, x):
+            found.append(x)
+    return found
+
+
 def search(problem: Problem) -> SearchResult:
     """Scan the box, refine the best separated feasible points locally, keep the best (module docstring)."""
     if problem.lo.size == 0:
@@ -119,8 +141,16 @@ def search(problem: Problem) -> SearchResult:
     points, apart, described = _scan_points(problem.lo, problem.hi)
     feasible = np.array([_feasible(problem, x) for x in points])
     values = np.array([problem.objective(x) if ok else math.inf for x, ok in zip(points, feasible, strict=True)])
+    phase1 = ""
     if not feasible.any():
-        raise KernelError(f"infeasible constraints: {_infeasible(problem, points)}; widen the bounds or drop one")
+        found = _restore(problem, points)
+        if not found:
+            raise KernelError(f"infeasible constraints: {_infeasible(problem, points)}; widen the bounds or drop one")
+        points = np.array(found)
+        values = np.array([problem.objective(x) for x in points])
+        feasible = np.zeros(0, dtype=bool)
+        phase1 = (f"; no scan point was feasible, so the least violating {STARTS} were first moved into the feasible "
+                  f"set (Nelder-Mead on the violation; {len(found)} reached it)")
     starts = _starts(points, values, problem.lo, problem.hi, apart)
     scale = max(float(np.min(values)), 1e-300)
     results = [_local(problem, x0, scale) for x0 in starts]
@@ -130,5 +160,5 @@ def search(problem: Problem) -> SearchResult:
     agreed = sum(1 for x, f in results
                  if abs(f - fb) <= 1e-9 * abs(fb) + 1e-300 and np.max(np.abs(x - xb) / width) <= 1e-4)
     method = (f"scan of {described} over the bounds ({int(feasible.sum())} of {len(points)} feasible), then SLSQP "
-              f"from the {len(starts)} best feasible scan points at least a tenth of the bounds apart")
+              f"from the {len(starts)} best feasible scan points at least a tenth of the bounds apart{phase1}")
     return SearchResult(xb, fb, method, len(points), int(feasible.sum()), len(starts), agreed)

@@ -62,6 +62,24 @@ def _conflict(groups: dict, order: list[sp.Symbol]) -> str:
     return "the equations have no real solution"
 
 
+def _fixed_by(groups: dict, order: list[sp.Symbol], fixed: dict) -> dict:
+    """For each fixed parameter, the smallest set of requirements that already fixes it (to the same value)."""
+    names = list(groups)
+    out = {}
+    for size in range(1, len(names) + 1):
+        for subset in combinations(names, size):
+            partial = _solve([e for n in subset for _, e in groups[n]], order)
+            if len(partial) != 1:
+                continue
+            for s, value in partial[0].items():
+                if s in fixed and s not in out and not value.free_symbols & set(fixed) and \
+                        sp.expand(value - fixed[s]) == 0:
+                    out[s] = list(subset)
+        if len(out) == len(fixed):
+            break
+    return {s: out.get(s, names) for s in fixed}
+
+
 def solve_equations(groups: dict, params: tuple[sp.Symbol, ...], bounded: set) -> list[Branch]:
     """Solve the equations of every requirement (``groups``: name -> [(label, expr)]) exactly.
 
@@ -75,6 +93,5 @@ def solve_equations(groups: dict, params: tuple[sp.Symbol, ...], bounded: set) -
     for sol in solutions:
         fixed = {s: sp.simplify(v) if not v.is_polynomial() else sp.expand(v) for s, v in sol.items()}
         free = tuple(s for s in params if s not in fixed)
-        fixed_by = {s: [n for n, eqs in groups.items() if any(e.has(s) for _, e in eqs)] for s in fixed}
-        branches.append(Branch(fixed, free, fixed_by))
+        branches.append(Branch(fixed, free, _fixed_by(groups, order, fixed)))
     return branches
