@@ -20,7 +20,7 @@ from kernelsym.cli import main
 from kernelsym.design import design
 from kernelsym.design.constraints import equations, parse_requirements
 from kernelsym.design.family import family
-from kernelsym.design.result import kernel_file, text, to_json
+from kernelsym.design.result import kernel_file, text
 from kernelsym.design.solve import solve_equations
 from kernelsym.errors import KernelError
 from kernelsym.kernelfile import loads

@@ -1,15 +1,12 @@
 """``kernelsym design``: the best kernel of a symbolic family under exact constraints (see docs/design.md).
 
-The work is :func:`kernelsym.design.design`; this module parses the options, checks the output
-paths before computing, prints a summary or the JSON and writes the kernel file.
+The work is :func:`kernelsym.design.design`; this module parses the options (the dispatcher checks the
+output paths before computing), prints a summary or the JSON and writes the kernel file.
 """
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
-from kernelsym.cli.common import EXIT_OK, add_json_argument, emit_json, table, write_atomic
+from kernelsym.cli.common import EXIT_OK, add_json_argument, add_output_argument, emit_json, table, write_atomic
 from kernelsym.errors import KernelError
 
 HELP = "kernel design: the best kernel of a family w(q; a, b, ...) under exact constraints, by l1/l2"
@@ -29,22 +26,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--step", metavar="DELTA", type=float, default=0.01,
                         help="grid spacing of the criteria, as in 'kernelsym criteria' (default 0.01)")
     parser.add_argument("--name", metavar="NAME", default="designed kernel", help="name of the designed kernel")
-    parser.add_argument("--out", metavar="FILE.toml", help="write the designed kernel as a kernel file")
+    add_output_argument(parser, "--out", kind="file", suffixes=(".toml",), metavar="FILE.toml",
+                        help="write the designed kernel as a kernel file (TOML)")
     add_json_argument(parser)
-
-
-def _check_writable(path: str | None, option: str) -> None:
-    """Refuse an output path that cannot be written, before any work is done."""
-    if path is None or path == "-":
-        return
-    target = Path(path)
-    if target.is_dir():
-        raise KernelError(f"{option} {path!r} is a directory: give a file name")
-    parent = target.parent if str(target.parent) else Path(".")
-    if not parent.is_dir():
-        raise KernelError(f"{option} {path!r}: the directory {str(parent)!r} does not exist; create it first")
-    if not os.access(parent, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
-        raise KernelError(f"{option} {path!r} is not writable: choose another path")
 
 
 def summary(data: dict, out: str | None) -> str:
@@ -65,7 +49,8 @@ def summary(data: dict, out: str | None) -> str:
              table(checks, ["constraint", "kind", "result", "checked by"]), "",
              f"search: {search['method']}; {search['agreed']} of {search['starts']} starts agreed",
              f"{data['evaluations']} evaluations"
-             + (f", {rate:.0f} per second" if rate else "") + f"; family compiled once in {data['compile_seconds']:.2f} s"]
+             + (f", {rate:.0f} per second" if rate else "")
+             + f"; family compiled once in {data['compile_seconds']:.2f} s"]
     if out:
         lines.append(f"wrote {out}")
     return "\n".join(lines)
@@ -76,8 +61,6 @@ def run(args) -> int:
     from kernelsym.design import design
     from kernelsym.design.result import kernel_file, to_json
 
-    _check_writable(args.out, "--out")
-    _check_writable(args.json, "--json")
     result = design(args.family, args.support, args.params, bounds=args.bounds, require=args.require,
                     objective=args.objective, name=args.name, step=args.step)
     data = to_json(result)

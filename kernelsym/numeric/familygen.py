@@ -24,7 +24,6 @@ M and N). The source is deterministic and names its own file ``f_<id>_<sha256[:1
 
 from __future__ import annotations
 
-import hashlib
 import re
 from dataclasses import dataclass
 from functools import cache
@@ -33,7 +32,7 @@ import sympy as sp
 
 from kernelsym.errors import KernelError
 from kernelsym.numeric.codegen import _fold, _lit, _load, _Printer, cache_dir
-from kernelsym.outfiles import write_atomic
+from kernelsym.outfiles import digest, write_generated
 from kernelsym.symbols import q
 
 __all__ = ["FamilyCode", "generate_family_source", "numeric_family"]
@@ -70,7 +69,7 @@ def _unpack(params: tuple[sp.Symbol, ...]) -> list[str]:
 def _wdw(pieces, params, support) -> str:
     lines = ["@njit(cache=True)", "def wdw(q, p):", '    """(w(q; p), dw/dq(q; p)) of the bare family, q >= 0."""']
     lines += _unpack(params)
-    for i, (lo, hi, expr) in enumerate(pieces):
+    for i, (_, hi, expr) in enumerate(pieces):
         test = f"q < {_lit(hi)}:"
         head = f"if {test}" if i == 0 else f"elif {test}"
         lines += [f"    {head}", f"        return {_print(expr)}, {_print(sp.diff(expr, q))}"]
@@ -144,11 +143,11 @@ def generate_family_source(family_id: str, pieces, params: tuple[sp.Symbol, ...]
 
 @cache
 def _compiled(source: str, family_id: str):
-    digest = hashlib.sha256(source.encode()).hexdigest()
-    path = cache_dir() / "family" / f"f_{re.sub(r'[^A-Za-z0-9]', '_', family_id)[:40]}_{digest[:12]}.py"
-    if not path.is_file() or path.read_text(encoding="utf-8") != source:
-        write_atomic(path, source)
-    return path, _load(path)
+    """Write the source through the verified writer of generated files, then import it from that text."""
+    path = cache_dir() / "family" / f"f_{re.sub(r'[^A-Za-z0-9]', '_', family_id)[:40]}_{digest(source)[:12]}.py"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_generated(path, source)
+    return path, _load(path, source)
 
 
 def numeric_family(family_id: str, pieces, params: tuple[sp.Symbol, ...], support: sp.Expr,

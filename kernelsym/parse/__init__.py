@@ -8,7 +8,8 @@ This module never evaluates user text.  It only lets Python's parser build a syn
 (``ast.parse(text, mode="eval")``, which executes nothing) and then walks that tree
 (:mod:`kernelsym.parse.astbuild`) with an explicit whitelist (:mod:`kernelsym.parse.whitelist`), building SymPy
 objects directly: the symbol ``q``, the constants ``pi`` and ``E``, int and decimal literals (made
-exact: ``0.5`` becomes ``1/2``), parameter names the caller declares (``params``), ``+ - * / **``, calls of a fixed set of functions, and
+exact: ``0.5`` becomes ``1/2``), parameter names the caller declares (``params``), ``+ - * / **``,
+calls of a fixed set of functions, and
 ``Piecewise((expr, condition), ...)`` with comparisons in the conditions.  Every other node
 (attributes, subscripts, lambdas, comprehensions, strings, keyword arguments, ...) is refused with
 a one-line :class:`~kernelsym.errors.KernelError` naming the token and its column.
