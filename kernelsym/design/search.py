@@ -5,7 +5,8 @@ Global, then local: a coarse scan of the box (a regular grid of 1025 points for 
 ``scipy.optimize.minimize`` (SLSQP, bounds, the inequality constraints as vector functions
 g(x) >= 0) from up to :data:`STARTS` of the best feasible scan points that lie apart from each other
 (a tenth of the bounds in some direction), so that the starts spread over the basins of the scan.
-The result says how many starts reached the best point (the same objective to 1e-9 relative, the same parameters to 1e-4 of the bounds).
+The result says how many starts reached the best point (the same objective to 1e-9 relative, the
+same parameters to 1e-4 of the bounds).
 """
 
 from __future__ import annotations
