@@ -4,8 +4,8 @@
 through one table, :data:`_HANDLERS`: a node type without a handler there is refused.  Allowed are
 the names ``q``, ``pi`` and ``E`` (and the parameters the caller declares), int and decimal literals
 (made exact: ``0.5`` becomes ``1/2``), ``+ - * / **``, calls of the whitelisted functions, and
-``Piecewise((expr, condition), ...)`` whose conditions are comparisons joined by and/or/&/|, or ``True``.  Every refusal is a one-line
-:class:`~kernelsym.errors.KernelError` naming the token and its column.  What is allowed is listed
+``Piecewise((expr, condition), ...)`` whose conditions are comparisons joined by and/or/&/|, or
+``True``.  Every refusal is a one-line :class:`~kernelsym.errors.KernelError` naming the token and its column.  What is allowed is listed
 in :mod:`kernelsym.parse.whitelist`, how much of it in :mod:`kernelsym.parse.limits`.
 """
 
