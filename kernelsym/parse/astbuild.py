@@ -1,12 +1,12 @@
 """Build SymPy objects from a whitelisted Python syntax tree, never evaluating any code.
 
-:func:`build` walks the tree of ``ast.parse(text, mode="eval")`` and dispatches on the node type
-through one table, :data:`_HANDLERS`: a node type without a handler there is refused.  Allowed are
-the names ``q``, ``pi`` and ``E`` (and the parameters the caller declares), int and decimal literals
-(made exact: ``0.5`` becomes ``1/2``), ``+ - * / **``, calls of the whitelisted functions, and
-``Piecewise((expr, condition), ...)`` whose conditions are comparisons joined by and/or/&/|, or
-``True``.  Every refusal is a one-line :class:`~kernelsym.errors.KernelError` naming the token and its column.  What is allowed is listed
-in :mod:`kernelsym.parse.whitelist`, how much of it in :mod:`kernelsym.parse.limits`.
+:func:`build` walks the tree of ``ast.parse(text, mode="eval")`` and dispatches on the node type through one
+table, :data:`_HANDLERS`: a node type without a handler there is refused. Allowed are the names ``q``,
+``pi`` and ``E`` (and the parameters the caller declares), int and decimal literals (made exact: ``0.5``
+becomes ``1/2``), ``+ - * / **``, calls of the whitelisted functions, and ``Piecewise((expr, condition),
+...)`` whose conditions are comparisons joined by and/or/&/|, or ``True``. Every refusal is a one-line
+:class:`~kernelsym.errors.KernelError` naming the token and its column. What is allowed is listed in
+:mod:`kernelsym.parse.whitelist`, how much of it in :mod:`kernelsym.parse.limits`.
 """
 
 import ast
