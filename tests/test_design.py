@@ -254,3 +254,15 @@ def test_bad_input_is_one_error_line(argv, message, capsys):
 def test_library_raises_kernel_error_for_bad_input():
     with pytest.raises(KernelError, match="declare the family's parameters"):
         family("1 - q", "2", "")
+
+
+# --- dispersion-stable (kernelsym.numeric.dispersion) -----------------------------------------------------
+
+def test_dispersion_stable_moves_the_optimum_to_a_stable_kernel(wendland):
+    from kernelsym.numeric.dispersion import dispersion
+
+    assert not dispersion(wendland.kernel, 1.25).stable  # the l1 optimum pairs at alpha = 1.25
+    res = design(WENDLAND, "2", "b", bounds="b=-1:1", require=["dispersion-stable=1.2:1.25"], name="stable")
+    assert all(dispersion(res.kernel, a).stable for a in (1.2, 1.21, 1.22, 1.23, 1.24, 1.25))
+    assert res.checks[-1]["holds"] and res.checks[-1]["check"].endswith("at 6 alphas")
+    assert wendland.objective < res.objective < criteria(catalogue.get("quartic")).l1

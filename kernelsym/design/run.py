@@ -237,7 +237,8 @@ def design(text: str, support, params, bounds: str | None = None, require=(), ob
         else:
             points = np.zeros((1, 0))
         _check_normalisation(_reduced(fam, b)[1], b.free, box, points)
-    inequalities = [r for r in reqs if r.kind == "inequality"]
+    # the costly dispersion relation last: feasibility checks stop at the first constraint that fails
+    inequalities = sorted((r for r in reqs if r.kind == "inequality"), key=lambda r: r.key == "dispersion-stable")
     best = None
     errors = []
     for b in usable:

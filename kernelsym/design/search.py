@@ -44,7 +44,7 @@ class SearchResult:
     value: float
     method: str
     scan_points: int
-    feasible_points: int
+    feasible_points: int  # feasible among the scan points checked (see :func:`_starts`)
     starts: int
     agreed: int
 
@@ -69,22 +69,34 @@ def violation(problem: Problem, x: np.ndarray) -> dict:
 
 
 def _feasible(problem: Problem, x) -> bool:
-    return all(v >= FEASIBLE for v in violation(problem, x).values())
+    """Every constraint holds at x (checked in order, stopping at the first that fails)."""
+    return all(float(np.min(g(x))) >= FEASIBLE for g in problem.constraints.values())
 
 
-def _starts(points: np.ndarray, values: np.ndarray, lo, hi, apart: float) -> list[np.ndarray]:
-    order = np.argsort(values, kind="stable")
+def _starts(problem: Problem, points: np.ndarray, values: np.ndarray, apart: float, check: bool = True):
+    """Up to STARTS feasible points, best first, pairwise ``apart``; and how many were checked / feasible.
+
+    Feasibility (the costly part: e.g. a dispersion relation per alpha) is checked in the order of the
+    objective, and only until the starts are found.
+    """
+    lo, hi = problem.lo, problem.hi
     chosen: list[np.ndarray] = []
     width = np.where(hi > lo, hi - lo, 1.0)
-    for i in order:
+    checked = feasible = 0
+    for i in np.argsort(values, kind="stable"):
         if not math.isfinite(values[i]):
             break
         u = (points[i] - lo) / width
-        if all(np.max(np.abs(u - (c - lo) / width)) > apart for c in chosen):
-            chosen.append(points[i])
+        if any(np.max(np.abs(u - (c - lo) / width)) <= apart for c in chosen):
+            continue
+        checked += 1
+        if check and not _feasible(problem, points[i]):
+            continue
+        feasible += 1
+        chosen.append(points[i])
         if len(chosen) == STARTS:
             break
-    return chosen
+    return chosen, checked, feasible
 
 
 def _local(problem: Problem, x0: np.ndarray, scale: float):
@@ -140,19 +152,17 @@ def search(problem: Problem) -> SearchResult:
                               "does not hold")
         return SearchResult(x, problem.objective(x), "none: every parameter is fixed by the equations", 0, 1, 0, 0)
     points, apart, described = _scan_points(problem.lo, problem.hi)
-    feasible = np.array([_feasible(problem, x) for x in points])
-    values = np.array([problem.objective(x) if ok else math.inf for x, ok in zip(points, feasible, strict=True)])
+    values = np.array([problem.objective(x) for x in points])
+    starts, checked, feasible = _starts(problem, points, values, apart)
     phase1 = ""
-    if not feasible.any():
+    if not starts:
         found = _restore(problem, points)
         if not found:
             raise KernelError(f"infeasible constraints: {_infeasible(problem, points)}; widen the bounds or drop one")
-        points = np.array(found)
-        values = np.array([problem.objective(x) for x in points])
-        feasible = np.zeros(0, dtype=bool)
+        found = np.array(found)
+        starts = _starts(problem, found, np.array([problem.objective(x) for x in found]), apart, check=False)[0]
         phase1 = (f"; no scan point was feasible, so the least violating {STARTS} were first moved into the feasible "
                   f"set (Nelder-Mead on the violation; {len(found)} reached it)")
-    starts = _starts(points, values, problem.lo, problem.hi, apart)
     scale = max(float(np.min(values)), 1e-300)
     results = [_local(problem, x0, scale) for x0 in starts]
     best = min(range(len(results)), key=lambda i: (results[i][1], i))
@@ -160,6 +170,8 @@ def search(problem: Problem) -> SearchResult:
     width = np.where(problem.hi > problem.lo, problem.hi - problem.lo, 1.0)
     agreed = sum(1 for x, f in results
                  if abs(f - fb) <= 1e-9 * abs(fb) + 1e-300 and np.max(np.abs(x - xb) / width) <= 1e-4)
-    method = (f"scan of {described} over the bounds ({int(feasible.sum())} of {len(points)} feasible), then SLSQP "
-              f"from the {len(starts)} best feasible scan points at least a tenth of the bounds apart{phase1}")
-    return SearchResult(xb, fb, method, len(points), int(feasible.sum()), len(starts), agreed)
+    tested = (f"; constraints checked at {checked} of them in the order of the objective, {feasible} feasible"
+              if problem.constraints else "")
+    method = (f"scan of {described} over the bounds{tested}; then SLSQP from the {len(starts)} best feasible "
+              f"scan points at least a tenth of the bounds apart{phase1}")
+    return SearchResult(xb, fb, method, len(points), feasible, len(starts), agreed)

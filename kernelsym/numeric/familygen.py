@@ -9,7 +9,8 @@ kernel per candidate. The generated module holds
 * ``integral(p)``: the 1D normalisation integral I(p) = \\int_{-R}^{R} w(|x|; p) dx (Eq. 1), so
   sigma_1(p) = 1/I(p);
 * ``wdw(q, p)``: (w(q; p), w'(q; p)) of the *bare* family, one ``if q < k1: ... elif ...`` chain as in
-  :mod:`kernelsym.numeric.codegen`, 0 beyond the support; ``w_array(qs, p)``: w over an array;
+  :mod:`kernelsym.numeric.codegen`, 0 beyond the support; ``d2w(q, p)``; ``w_array``, ``dw_array``,
+  ``d2w_array(qs, p)``: the same over an array;
 * ``sums(p, s, alpha, reach, M, N)``: the lattice sums of the 1D-normalised kernel, the loop of
   :func:`kernelsym.numeric.lattice.lattice_sums` in 1D (Eqs. 5-6 and 9-10), with w_1 = w / I(p);
 * ``deviations(p, s, alpha, reach)``: (l1, l2) of Eqs. (11)-(12) from those sums.
@@ -46,6 +47,8 @@ class FamilyCode:
     integral: object
     wdw: object
     w_array: object
+    dw_array: object
+    d2w_array: object
     sums: object
     deviations: object
     support: float
@@ -66,14 +69,15 @@ def _unpack(params: tuple[sp.Symbol, ...]) -> list[str]:
     return [f"    {s.name} = p[{i}]" for i, s in enumerate(params)]
 
 
-def _wdw(pieces, params, support) -> str:
-    lines = ["@njit(cache=True)", "def wdw(q, p):", '    """(w(q; p), dw/dq(q; p)) of the bare family, q >= 0."""']
+def _chain(name: str, doc: str, pieces, params, orders) -> str:
+    """One njit function of (q, p): an if/elif chain over the pieces returning the derivatives ``orders``."""
+    lines = ["@njit(cache=True)", f"def {name}(q, p):", f'    """{doc}"""']
     lines += _unpack(params)
     for i, (_, hi, expr) in enumerate(pieces):
         test = f"q < {_lit(hi)}:"
         head = f"if {test}" if i == 0 else f"elif {test}"
-        lines += [f"    {head}", f"        return {_print(expr)}, {_print(sp.diff(expr, q))}"]
-    lines += ["    else:", "        return 0.0, 0.0"]
+        lines += [f"    {head}", "        return " + ", ".join(_print(sp.diff(expr, q, n)) for n in orders)]
+    lines += ["    else:", "        return " + ", ".join("0.0" for _ in orders)]
     return "\n".join(lines)
 
 
@@ -83,6 +87,24 @@ def w_array(qs, p):
     out = np.empty(qs.shape[0])
     for i in range(qs.shape[0]):
         out[i] = wdw(qs[i], p)[0]
+    return out
+
+
+@njit(cache=True)
+def dw_array(qs, p):
+    """dw/dq(q; p) of the bare family over a float64 array."""
+    out = np.empty(qs.shape[0])
+    for i in range(qs.shape[0]):
+        out[i] = wdw(qs[i], p)[1]
+    return out
+
+
+@njit(cache=True)
+def d2w_array(qs, p):
+    """d^2w/dq^2(q; p) of the bare family over a float64 array."""
+    out = np.empty(qs.shape[0])
+    for i in range(qs.shape[0]):
+        out[i] = d2w(qs[i], p)
     return out
 
 
@@ -137,7 +159,9 @@ def generate_family_source(family_id: str, pieces, params: tuple[sp.Symbol, ...]
     integral_fn = "\n".join(["@njit(cache=True)", "def integral(p):",
                              '    """I(p): the integral of w(|x|; p) over the line (Eq. 1, 1D)."""',
                              *_unpack(params), f"    return {_print(integral)}"])
-    blocks = ["\n".join(header), integral_fn, _wdw(pieces, params, support), _LOOPS]
+    blocks = ["\n".join(header), integral_fn,
+              _chain("wdw", "(w(q; p), dw/dq(q; p)) of the bare family, q >= 0.", pieces, params, (0, 1)),
+              _chain("d2w", "d^2w/dq^2(q; p) of the bare family, q >= 0.", pieces, params, (2,)), _LOOPS]
     return "\n\n\n".join(blocks) + "\n"
 
 
@@ -156,5 +180,6 @@ def numeric_family(family_id: str, pieces, params: tuple[sp.Symbol, ...], suppor
     its cache)."""
     source = generate_family_source(family_id, tuple(pieces), tuple(params), support, integral)
     path, mod = _compiled(source, family_id)
-    return FamilyCode(tuple(mod.PARAMS), mod.integral, mod.wdw, mod.w_array, mod.sums, mod.deviations,
+    return FamilyCode(tuple(mod.PARAMS), mod.integral, mod.wdw, mod.w_array, mod.dw_array, mod.d2w_array, mod.sums,
+                      mod.deviations,
                       float(mod.SUPPORT), source, str(path))
