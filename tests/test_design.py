@@ -166,7 +166,7 @@ def test_example_2_polynomial_c2_criterion2(polynomial):
     assert polynomial.values[a] == 0
     assert polynomial.objective == pytest.approx(polynomial.l1 + polynomial.l2, rel=1e-15)
     assert all(c["holds"] for c in polynomial.checks)
-    assert polynomial.objective < 0.0125  # 1.244e-2; the B-spline (also C2) has l1 + l2 = 0.0276
+    assert polynomial.objective < 0.0125  # 1.244e-2; the B-spline (also C2) has l1 + l2 = 1.789e-2
     assert polynomial.search.agreed >= 4
 
 
