@@ -266,3 +266,36 @@ def test_dispersion_stable_moves_the_optimum_to_a_stable_kernel(wendland):
     assert all(dispersion(res.kernel, a).stable for a in (1.2, 1.21, 1.22, 1.23, 1.24, 1.25))
     assert res.checks[-1]["holds"] and res.checks[-1]["check"].endswith("at 6 alphas")
     assert wendland.objective < res.objective < criteria(catalogue.get("quartic")).l1
+
+
+# --- the report: a designed kernel beside the paper's, and how it was designed ------------------------------
+
+def test_report_file_places_the_designed_kernel_and_says_how_it_was_designed(wendland, tmp_path, capsys):
+    path = tmp_path / "designed.toml"
+    path.write_text(kernel_file(wendland))
+    out = tmp_path / "report"
+    code = main(["report", "b-spline", "--file", str(path), "--shocktube", "none", "--no-pdf", "--no-figures",
+                 "--quiet", "--out", str(out)])
+    assert code == 0
+    data = json.loads((out / "report.json").read_text())
+    assert [d["id"] for d in data["designed"]] == ["wendland-type-l1"]
+    assert dict(data["designed"][0]["design"])["parameters"].startswith("b = 0.806017")
+    tex = (out / "report.tex").read_text()
+    assert tex.count(r"Wendland-type l1 \textit{(user)}") == 5  # Table 1, sigma_d, moments, properties, criteria
+    section = tex[tex.index(r"\section{Designed kernels}"):]
+    assert r"\item[family]" in section and r"\item[search]" in section and "8 of 8 starts agreed" in section
+
+
+def test_report_without_designed_kernels_has_no_designed_section():
+    from kernelsym.report.designed import data as designed_data
+    from kernelsym.report.designed import latex
+
+    assert designed_data([catalogue.get("b-spline")]) == [] and latex({"designed": []}) == ""
+
+
+def test_export_accepts_the_designed_kernel(wendland, tmp_path):
+    path = tmp_path / "designed.toml"
+    path.write_text(kernel_file(wendland))
+    target = tmp_path / "designed.py"
+    assert main(["export", "--file", str(path), "--format", "python", "--out", str(target), "--quiet"]) == 0
+    assert "wendland-type-l1" in target.read_text()

@@ -29,6 +29,7 @@ from pathlib import Path
 from kernelsym.report import claims as C
 from kernelsym.report import data as D
 from kernelsym.report import stability as S
+from kernelsym.report.designed import data as designed_data
 
 __all__ = ["ReportFiles", "make_report"]
 
@@ -265,6 +266,7 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
                       {"requested": figures, "files": fig_paths, "fig7_runs": fig7_runs}, st.failures,
                       D.conventions(entries, grid_data, shocktube, notes))
     data["stability_figure"] = stability_figure
+    data["designed"] = designed_data(kernels)  # how each kernel made by kernelsym design was made
     data["claims"] = C.evaluate(data)
     t0 = time.perf_counter()
     tex_path = out_dir / "report.tex"

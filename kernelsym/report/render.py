@@ -15,6 +15,7 @@ from importlib import resources
 
 from kernelsym.report import tables as T
 from kernelsym.report.latex import VERDICT_COLOUR, escape, num, prose
+from kernelsym.report.designed import latex as designed_latex
 from kernelsym.report.stability import latex as stability_latex
 
 __all__ = ["blocks", "escape", "fill", "num", "prose", "render", "template"]
@@ -147,6 +148,6 @@ def blocks(data: dict) -> dict[str, str]:
         "CRITERIA": T.criteria(data),
         "CRITERIA_FIGURES": _figures(data, fig7=False), "STABILITY": stability_latex(data),
         "SHOCKTUBE": T.shocktube(data),
-        "SHOCKTUBE_FIGURE": _figures(data, fig7=True), "CONVENTIONS": _conventions(data),
+        "SHOCKTUBE_FIGURE": _figures(data, fig7=True) + designed_latex(data), "CONVENTIONS": _conventions(data),
         "FAILURES": _failures(data), "VERSIONS": T.versions(data),
     }
