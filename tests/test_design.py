@@ -299,3 +299,20 @@ def test_export_accepts_the_designed_kernel(wendland, tmp_path):
     target = tmp_path / "designed.py"
     assert main(["export", "--file", str(path), "--format", "python", "--out", str(target), "--quiet"]) == 0
     assert "wendland-type-l1" in target.read_text()
+
+
+# --- the sampled inequalities against the exact analysis -----------------------------------------------------
+
+def test_sampled_positivity_and_fourier_sign_match_the_analysis():
+    from kernelsym.design.inequalities import fourier_constraint, positive_constraint
+
+    fam, code = _code(WENDLAND, "b")
+    positive = positive_constraint(code, fam.pieces)
+    assert positive(np.array([-2.0])).min() < 0  # 1 + 3q/2 - 2q^2 < 0 near q = 2
+    assert positive(np.array([0.0])).min() >= 0
+    quartic = catalogue.get("quartic")
+    for dim in (1, 3):
+        sampled = fourier_constraint(code, fam.pieces, fam.support, dim)(np.array([0.0])).min()
+        exact = fourier_sign(quartic, dim)["min"]  # refined between grid points: at most the sampled value
+        # the sampled grid (k step 0.05) misses the refined minimum by ~ W_hat'' dk^2 / 8: 2.5e-6 in 3D here
+        assert exact <= sampled + 1e-12 and sampled == pytest.approx(exact, abs=1e-5)
