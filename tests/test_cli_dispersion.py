@@ -42,6 +42,12 @@ def test_table_and_json_file(capsys, tmp_path):
     assert json.loads(path.read_text())["results"][0]["alpha"] == 1.3
 
 
+def test_w_second_derivative_singular_only_where_a_point_sits(capsys):
+    """(2 - q)^(3/2): w'' diverges at the edge; at alpha = 1.3 no lattice point is there (q = 1/1.3, 2/1.3)."""
+    code, out, _ = run(["--expr", "Piecewise(((2-q)**(3/2), q<2), (0, True))", "--support", "2", "--json"], capsys)
+    assert code == 0 and json.loads(out)["results"][0]["stable"] is True
+
+
 def test_deterministic_json(capsys):
     first = run(["cosine", "--dim", "2", "--direction", "1,1", "--json"], capsys)[1]
     assert first == run(["cosine", "--dim", "2", "--direction", "1,1", "--json"], capsys)[1]
@@ -59,6 +65,7 @@ def test_deterministic_json(capsys):
     (["gaussian", "--dim", "3", "--alpha", "5"], "too far"),
     (["--expr", "1/(1+q**2)**2", "--support", "inf", "--dim", "3"], "decays too slowly"),
     (["b-spline", "--json", "/nonexistent-folder/x.json"], "does not exist"),
+    (["--expr", "Piecewise(((2-q)**(3/2), q<2), (0, True))", "--support", "2", "--alpha", "1"], "no left limit"),
     ([], "name a kernel"),
 ])
 def test_bad_input_is_one_error_line(argv, needle, capsys):

@@ -54,12 +54,15 @@ def _accelerations(x0, xi, n, alpha, nk, gamma):
     return a, rho0
 
 
-def _direct_ratio(kernel_id, alpha, dim, n, j, polarisation, eps=1e-7):
+def _direct_ratio(kernel_id, alpha, dim, n, j, polarisation, eps=1e-7, along=None):
+    """(ratio, |k| d) of the mode k = 2 pi j along / n (``along`` integer, default the x axis)."""
     nk = numeric(catalogue.get(kernel_id), dim)
     axis = np.arange(n, dtype=float)
     x0 = np.stack([g.ravel() for g in np.meshgrid(*[axis] * dim, indexing="ij")], axis=-1)
-    k = 2 * np.pi * j / n
-    mode = np.cos(k * x0[:, 0])[:, None] * np.asarray(polarisation, float)[None, :]
+    along = np.eye(dim)[0] if along is None else np.asarray(along, float)
+    kvec = 2 * np.pi * j * along / n
+    k = float(np.linalg.norm(kvec))
+    mode = np.cos(x0 @ kvec)[:, None] * np.asarray(polarisation, float)[None, :]
     plus, rho0 = _accelerations(x0, eps * mode, n, alpha, nk, GAMMA)
     minus, _ = _accelerations(x0, -eps * mode, n, alpha, nk, GAMMA)
     omega2 = -np.sum((plus - minus) * mode) / (2 * eps * np.sum(mode**2))
@@ -92,6 +95,15 @@ def test_2d_3d_longitudinal_and_transverse_match_direct(kernel_id, alpha, dim, n
     res = dispersion(catalogue.get(kernel_id), alpha, dim, GAMMA, k_d=[k])
     assert abs(res.ratio[0] - longitudinal) < 1e-7
     assert abs(res.transverse[0] - transverse) < 1e-7
+
+
+def test_2d_diagonal_direction_matches_direct():
+    """k along (1, 1): the eigenvectors are (1, 1) and (1, -1) by the lattice's symmetry."""
+    s = 1 / math.sqrt(2)
+    longitudinal, k = _direct_ratio("b-spline", 1.3, 2, 12, 2, [s, s], along=[1, 1])
+    transverse, _ = _direct_ratio("b-spline", 1.3, 2, 12, 2, [s, -s], along=[1, 1])
+    res = dispersion(catalogue.get("b-spline"), 1.3, 2, GAMMA, direction=[1, 1], k_d=[k])
+    assert abs(res.ratio[0] - longitudinal) < 1e-7 and abs(res.transverse[0] - transverse) < 1e-7
 
 
 def test_quadric_2_at_alpha_1_by_hand():

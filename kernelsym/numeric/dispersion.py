@@ -140,6 +140,24 @@ def _points(reach: float, dim: int) -> np.ndarray:
     return grid[keep]
 
 
+def _one_sided(f, qk: np.ndarray, side: int) -> np.ndarray:
+    """lim f(q) as q -> qk from one side (side = -1 or +1), taken at qk (1 + side 1e-9).
+
+    Refused (KernelError) where the limit does not exist: the differences between the values at the relative
+    offsets 1e-3, 1e-6 and 1e-9 do not shrink (a finite one-sided limit of a smooth piece makes them shrink
+    1000-fold; w'' ~ (R - q)^(-1/2) makes them grow).
+    """
+    near, mid, far = (np.asarray(f(qk * (1 + side * t)), dtype=float) for t in (_SIDE, 1e-6, 1e-3))
+    d_near, d_far = np.abs(near - mid), np.abs(mid - far)
+    bad = ~np.isfinite(near) | ((d_near > 0.01 * d_far) & (d_near > 1e-8 * (1.0 + np.abs(mid))))
+    if np.any(bad):
+        q0 = float(qk[bad][0])
+        raise KernelError(f"the kernel has no {'left' if side < 0 else 'right'} limit of W' or W'' at q = {q0:.6g} "
+                          "(it diverges there) and a lattice point sits there: the dispersion relation needs W' and "
+                          "W'' at every lattice point; choose another alpha")
+    return near
+
+
 def _evaluate(f, q: np.ndarray, knots: np.ndarray) -> np.ndarray:
     """f(q), with the mean of the one-sided limits where q sits on a knot (module docstring)."""
     values = np.asarray(f(q), dtype=float)
@@ -148,8 +166,7 @@ def _evaluate(f, q: np.ndarray, knots: np.ndarray) -> np.ndarray:
         if np.any(on):
             qk = q[on]
             values = values.copy()
-            values[on] = 0.5 * (np.asarray(f(qk * (1 - _SIDE)), dtype=float) +
-                                np.asarray(f(qk * (1 + _SIDE)), dtype=float))
+            values[on] = 0.5 * (_one_sided(f, qk, -1) + _one_sided(f, qk, +1))
     return values
 
 
