@@ -182,7 +182,7 @@ def _singular(dw, q: np.ndarray, knots: np.ndarray) -> tuple[float, ...]:
 
 
 def ratio_from_derivatives(dw, d2w, support: float, alpha: float, dim: int, k_d, gamma: float, w=None,
-                           direction=None, knots=()) -> Ratio:
+                           direction=None, knots=(), q_cut: float | None = None) -> Ratio:
     """omega^2 / (c^2 k^2) of the scheme on a D-dimensional lattice (module docstring) from callables of q.
 
     Parameters
@@ -206,6 +206,9 @@ def ratio_from_derivatives(dw, d2w, support: float, alpha: float, dim: int, k_d,
     knots : sequence of float
         Interior knots of the pieces (the support edge is added): lattice points there take the mean of the
         one-sided limits.
+    q_cut : float, optional
+        For an infinite kernel, the q up to which the lattice is summed (default: where |w| (or |w'|) falls
+        below 1e-17 of its maximum, :func:`kernelsym.numeric.lattice.cutoff`, sampled anew on every call).
     """
     if not (isinstance(alpha, (int, float)) and math.isfinite(alpha) and alpha > 0):
         raise KernelError(f"alpha = h/d must be a positive number, got {alpha!r}")
@@ -220,7 +223,7 @@ def ratio_from_derivatives(dw, d2w, support: float, alpha: float, dim: int, k_d,
     alpha = float(alpha)
     if math.isfinite(support):
         q_cut = float(support)
-    else:
+    elif q_cut is None:
         from kernelsym.numeric.lattice import cutoff
 
         q_cut = cutoff(lambda x: float(np.asarray((w or dw)(np.array([x])))[0]), support, "the kernel")
@@ -282,6 +285,20 @@ def _ratios(x, r, w1, w2, s0, k_d, e, gamma, singular) -> Ratio:
                  singular)
 
 
+_Q_CUT: dict[str, float] = {}
+
+
+def _q_cut(nk) -> float:
+    """The lattice-sum radius of a numeric kernel (its support, or :func:`lattice.cutoff`), once per kernel."""
+    if math.isfinite(nk.support):
+        return nk.support
+    if nk.module_path not in _Q_CUT:
+        from kernelsym.numeric.lattice import cutoff
+
+        _Q_CUT[nk.module_path] = cutoff(nk.w, nk.support, nk.kernel_id)
+    return _Q_CUT[nk.module_path]
+
+
 def dispersion(kernel, alpha: float, dim: int = 1, gamma: float = 1.4, direction=None, k_d=None) -> Dispersion:
     """The dispersion relation of ``kernel`` (a Kernel or its NumericKernel) on the D-lattice at h = alpha d.
 
@@ -296,7 +313,7 @@ def dispersion(kernel, alpha: float, dim: int = 1, gamma: float = 1.4, direction
     k_d = K_D if k_d is None else np.asarray(k_d, dtype=float)
     try:
         res = ratio_from_derivatives(nk.dw_array, nk.d2w_array, nk.support, alpha, dim, k_d, gamma, w=nk.w_array,
-                                     direction=direction, knots=nk.knots)
+                                     direction=direction, knots=nk.knots, q_cut=_q_cut(nk))
     except KernelError as exc:
         raise KernelError(f"{nk.kernel_id}: {exc}") from None
     low, i = res.minimum()
