@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from kernelsym.cli.common import (
     EXIT_OK,
@@ -17,6 +18,7 @@ from kernelsym.cli.common import (
     add_kernel_arguments,
     add_output_argument,
     catalogue_ids,
+    check_output,
     emit_json,
     progress,
     selected_kernels,
@@ -31,6 +33,10 @@ def add_arguments(parser) -> None:
     add_kernel_arguments(parser, many=True)
     add_output_argument(parser, "--out", kind="dir", default="report",
                         help="output folder (default: report; its parent must exist)")
+    parser.add_argument("--export", metavar="DIR",
+                        help="also write each kernel's Phantom module, C header and Python module into DIR "
+                             "(kernelsym export), e.g. report/export beside the PDF; its parent must exist or be "
+                             "the --out folder")
     parser.add_argument("--shocktube", metavar="KERNEL,...",
                         help="kernels for the shock tube, comma-separated; 'table1' for the ten Table 1 kernels, "
                              "'none' for no shock tube (default: the paper's four among the selected kernels, and "
@@ -93,8 +99,10 @@ def run(args) -> int:
     def warn(line: str) -> None:
         print(line, file=sys.stderr, flush=True)
 
+    if args.export is not None and Path(args.export).parent != Path(args.out):
+        check_output(args.export, "--export", kind="dir")  # inside --out: --out itself was checked
     files = make_report(kernels, shock, args.out, pdf=args.pdf, figures=args.figures, particles=args.particles,
-                        progress=None if args.quiet else say, warn=warn)
+                        progress=None if args.quiet else say, warn=warn, export_dir=args.export)
     emit_json(files.data, args.json)
     if not args.quiet:
         pages = files.data.get("output", {}).get("pages")

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from kernelsym.report import claims as C
+from kernelsym.report import companions as CO
 from kernelsym.report import data as D
 from kernelsym.report import stability as S
 from kernelsym.report.designed import data as designed_data
@@ -212,7 +213,7 @@ def _shocktube_figure(st: _Stages, results, particles: int, out_dir: Path) -> tu
 
 
 def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: bool = True, particles: int = 400,
-                progress=None, warn=None) -> ReportFiles:
+                progress=None, warn=None, export_dir=None) -> ReportFiles:
     """Build, render and (where LaTeX is installed) compile the report into ``out_dir``.
 
     Parameters
@@ -230,6 +231,9 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
     progress, warn : callable, optional
         ``progress(line)`` for stage-by-stage progress (None: silent); ``warn(line)`` for failures
         (default: stderr).
+    export_dir : path, optional
+        Where to write each kernel's Phantom module, C header and Python module
+        (:func:`kernelsym.report.companions.write_exports`; listed in the data under ``exports``).
     """
     from kernelsym.numeric.criteria import grid
     from kernelsym.outfiles import dumps, write_atomic
@@ -267,6 +271,12 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
                       D.conventions(entries, grid_data, shocktube, notes))
     data["stability_figure"] = stability_figure
     data["designed"] = designed_data(kernels)  # how each kernel made by kernelsym design was made
+    if export_dir is not None:
+        t0 = time.perf_counter()
+        data["exports"] = {"dir": str(export_dir), "files": CO.write_exports(kernels, export_dir)}
+        st.timing["export"] = time.perf_counter() - t0
+        st.say(f"export: {len([f for f in data['exports']['files'] if f['file']])} files in {export_dir} "
+               f"({st.timing['export']:.1f} s)")
     data["claims"] = C.evaluate(data)
     t0 = time.perf_counter()
     tex_path = out_dir / "report.tex"

@@ -14,6 +14,7 @@ import re
 from importlib import resources
 
 from kernelsym.report import tables as T
+from kernelsym.report.companions import latex as companions_latex
 from kernelsym.report.latex import VERDICT_COLOUR, escape, num, prose
 from kernelsym.report.designed import latex as designed_latex
 from kernelsym.report.stability import latex as stability_latex
@@ -145,6 +146,7 @@ def blocks(data: dict) -> dict[str, str]:
         "TITLE": escape(data["title"]), "PAPER": escape(data["paper"]), "SUMMARY": _summary(data),
         "CLAIMS_TABLE": T.claims_table(data), "CLAIMS_DETAIL": _claims_detail(data), "TABLE1": T.table1(data),
         "NORMALISATION": T.normalisation(data), "MOMENTS": T.moments(data), "PROPERTIES": T.properties(data),
+        "COMPANIONS": companions_latex(data),
         "CRITERIA": T.criteria(data),
         "CRITERIA_FIGURES": _figures(data, fig7=False), "STABILITY": stability_latex(data),
         "SHOCKTUBE": T.shocktube(data),
