@@ -167,7 +167,7 @@ def _function(name: str, kernel: Kernel, exprs, beyond) -> Function:
         correction = sp.expand(exprs[-1] - beyond)
         if _rational_over_q(correction):
             mid = (last.lo + last.hi) / 2
-            pieces[-1] = (mid, pieces[-1][1])
+            pieces[-1] = (mid, stable(exprs[-1], last.lo, mid))
             pieces.append((last.hi, sp.Add(beyond, stable(correction, mid, last.hi), evaluate=False)))
     return Function(name, tuple(pieces), beyond if kernel.compact else None, _zero_limit(exprs[0]))
 
