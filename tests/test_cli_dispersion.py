@@ -32,6 +32,8 @@ def test_alpha_range_gives_unstable_intervals_3d(capsys):
     data = json.loads(out)
     assert data["alphas"] == [1.6, 1.7, 1.8, 1.9, 2.0]
     assert data["unstable_alpha"] == {"b-spline": [[1.8, 2.0]], "wendland-c2-3d": []}
+    [[start, end]] = data["unstable_alpha_refined"]["b-spline"]
+    assert 1.7 < start < 1.8 and end == 2.0 and data["unstable_alpha_refined"]["wendland-c2-3d"] == []
     assert all("transverse" in r and len(r["transverse"]) == 256 for r in data["results"])
 
 

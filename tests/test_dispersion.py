@@ -216,6 +216,16 @@ def test_bad_input():
         dispersion(catalogue.get("gaussian"), 5.0, 3)
 
 
+def test_refined_edges_bracket_the_sign_change():
+    from kernelsym.numeric.dispersion import refined_intervals
+
+    cosine = catalogue.get("cosine")
+    alphas = [1.1, 1.15, 1.2, 1.25, 1.3]
+    [[start, end]] = refined_intervals(cosine, alphas, [dispersion(cosine, a).stable for a in alphas])
+    assert 1.2 < start < 1.25 and end == 1.3
+    assert not dispersion(cosine, start).stable and dispersion(cosine, start - 1e-4).stable
+
+
 def test_unstable_intervals():
     assert unstable_intervals([1, 2, 3, 4, 5], [1, -1, -1, 1, -1]) == [[2, 3], [5, 5]]
     assert unstable_intervals([1, 2], [1, 1]) == []

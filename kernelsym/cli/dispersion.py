@@ -68,11 +68,11 @@ def _direction(text: str | None, dim: int):
     return [_number(p, "--direction") for p in parts]
 
 
-def render(results, intervals, dim: int, gamma: float) -> str:
+def render(results, intervals, dim: int, gamma: float, refined=None) -> str:
     """One row per kernel and alpha (or per kernel, with the unstable ranges, for an alpha range)."""
     head = (f"omega^2/(c^2 k^2) of the scheme on a {dim}D lattice, gamma = {gamma:g}, k d in (0, pi]; "
             "< 0: the lattice is unstable (pairing)")
-    if intervals is None:
+    if intervals is None or refined is None:
         rows = [[r.kernel, f"{r.alpha:g}", f"{r.long_wave:+.4f}", f"{r.min_ratio:+.4e}",
                  f"{r.k_d_at_min / math.pi:.4f}", "yes" if r.stable else "NO"]
                 + ([f"{r.min_transverse:+.3e}"] if dim > 1 else [])
@@ -84,14 +84,16 @@ def render(results, intervals, dim: int, gamma: float) -> str:
         mine = [r for r in results if r.kernel == kernel_id]
         worst = min(mine, key=lambda r: r.min_ratio)
         text = ", ".join(f"[{lo:g}, {hi:g}]" for lo, hi in runs) or "none"
-        rows.append([kernel_id, text, f"{worst.min_ratio:+.3e} at alpha {worst.alpha:g}"])
-    return "\n".join([head, "", table(rows, ["kernel", "unstable alpha (grid points)", "lowest min ratio"])])
+        sharp = ", ".join(f"[{lo:.4f}, {hi:.4f}]" for lo, hi in refined[kernel_id]) or "none"
+        rows.append([kernel_id, text, sharp, f"{worst.min_ratio:+.3e} at alpha {worst.alpha:g}"])
+    return "\n".join([head, "", table(rows, ["kernel", "unstable alpha (grid points)", "edges bisected to 1e-4",
+                                              "lowest min ratio"])])
 
 
 def run(args) -> int:
     from kernelsym.cli.criteria import _normalisable
     from kernelsym.numeric.codegen import numeric
-    from kernelsym.numeric.dispersion import dispersion, unstable_intervals
+    from kernelsym.numeric.dispersion import dispersion, refined_intervals, unstable_intervals
 
     alphas = parse_alphas(args.alpha, args.alpha_range)
     gamma = _number(args.gamma, "--gamma")
@@ -99,20 +101,22 @@ def run(args) -> int:
         raise KernelError(f"--gamma {args.gamma!r}: the adiabatic index must be > 1")
     direction = _direction(args.direction, args.dim)
     kernels, skipped = _normalisable(selected_kernels(args), args)
-    results, intervals = [], ({} if args.alpha_range is not None else None)
+    results, intervals, refined = [], ({} if args.alpha_range is not None else None), {}
     for kernel in kernels:
         nk = numeric(kernel, args.dim)
         mine = [dispersion(nk, a, args.dim, gamma, direction) for a in alphas]
         results += mine
         if intervals is not None:
             intervals[kernel.id] = unstable_intervals(alphas, [1.0 if r.stable else -1.0 for r in mine])
+            refined[kernel.id] = refined_intervals(nk, alphas, [r.stable for r in mine], args.dim, gamma, direction)
     if args.json != "-":
-        print(render(results, intervals, args.dim, gamma))
+        print(render(results, intervals, args.dim, gamma, refined))
         for kernel_id, reason in skipped:
             print(f"skipped {kernel_id}: {reason}")
     data = {"dim": args.dim, "gamma": gamma, "alphas": alphas, "results": [r.to_json() for r in results],
             "skipped": [{"kernel": kernel_id, "reason": reason} for kernel_id, reason in skipped]}
     if intervals is not None:
         data["unstable_alpha"] = intervals
+        data["unstable_alpha_refined"] = refined
     emit_json(data, args.json)
     return 0

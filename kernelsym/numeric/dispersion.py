@@ -45,7 +45,8 @@ import numpy as np
 
 from kernelsym.errors import KernelError
 
-__all__ = ["Dispersion", "Ratio", "K_D", "dispersion", "ratio_from_derivatives", "unstable_intervals"]
+__all__ = ["Dispersion", "Ratio", "K_D", "dispersion", "ratio_from_derivatives", "refined_intervals",
+           "unstable_intervals"]
 
 K_D = np.pi * np.arange(1, 257) / 256
 """The default wavenumbers k d = pi j / 256, j = 1..256 (k d = pi: neighbours move in antiphase)."""
@@ -336,4 +337,34 @@ def unstable_intervals(alphas, min_ratios) -> list[list[float]]:
         prev = a
     if start is not None:
         runs.append([start, prev])
+    return runs
+
+
+def refined_intervals(kernel, alphas, stable, dim: int = 1, gamma: float = 1.4, direction=None,
+                      tol: float = 1e-4) -> list[list[float]]:
+    """The unstable runs of the grid with each inner edge bisected to ``tol`` in alpha.
+
+    ``stable`` holds the grid's verdicts. An edge between a stable grid value a_s and an unstable one a_u
+    is bisected; the interval then starts (ends) at the unstable end of the last bracket, within ``tol`` of
+    the sign change. An edge at the end of the grid stays there. Assumes one sign change between
+    neighbouring grid values (an island narrower than the grid step is not seen).
+    """
+    def unstable(a):
+        return not dispersion(kernel, a, dim, gamma, direction).stable
+
+    def edge(good, bad):
+        while abs(bad - good) > tol:
+            mid = round(0.5 * (good + bad), 12)
+            if unstable(mid):
+                bad = mid
+            else:
+                good = mid
+        return bad
+
+    runs = []
+    for lo, hi in unstable_intervals(alphas, [1.0 if s else -1.0 for s in stable]):
+        i, j = list(alphas).index(lo), list(alphas).index(hi)
+        start = edge(alphas[i - 1], lo) if i > 0 else lo
+        end = edge(alphas[j + 1], hi) if j + 1 < len(alphas) else hi
+        runs.append([start, end])
     return runs
