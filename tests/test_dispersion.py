@@ -106,6 +106,16 @@ def test_2d_diagonal_direction_matches_direct():
     assert abs(res.ratio[0] - longitudinal) < 1e-7 and abs(res.transverse[0] - transverse) < 1e-7
 
 
+def test_3d_body_diagonal_matches_direct():
+    """k along (1, 1, 1): longitudinal (1, 1, 1)/sqrt 3, transverse (1, -1, 0)/sqrt 2 (degenerate pair)."""
+    lon = np.ones(3) / math.sqrt(3)
+    tra = np.array([1.0, -1.0, 0.0]) / math.sqrt(2)
+    longitudinal, k = _direct_ratio("wendland-c2-3d", 1.2, 3, 8, 1, lon, along=[1, 1, 1])
+    transverse, _ = _direct_ratio("wendland-c2-3d", 1.2, 3, 8, 1, tra, along=[1, 1, 1])
+    res = dispersion(catalogue.get("wendland-c2-3d"), 1.2, 3, GAMMA, direction=[1, 1, 1], k_d=[k])
+    assert abs(res.ratio[0] - longitudinal) < 1e-7 and abs(res.transverse[0] - transverse) < 1e-7
+
+
 def test_quadric_2_at_alpha_1_by_hand():
     """Quadric 2 at alpha = 1: lattice points q = 1 and q = 2 (the edge, where w' jumps: the mean is used).
 
