@@ -316,3 +316,12 @@ def test_sampled_positivity_and_fourier_sign_match_the_analysis():
         exact = fourier_sign(quartic, dim)["min"]  # refined between grid points: at most the sampled value
         # the sampled grid (k step 0.05) misses the refined minimum by ~ W_hat'' dk^2 / 8: 2.5e-6 in 3D here
         assert exact <= sampled + 1e-12 and sampled == pytest.approx(exact, abs=1e-5)
+
+
+def test_piecewise_cubic_with_c2_and_criterion2_is_the_b_spline_exactly():
+    spline = "Piecewise((1 + a*q + b*q**2 + c*q**3, q < 1), (d*(2-q)**3, q < 2), (0, True))"
+    res = design(spline, "2", "a,b,c,d", require=["criterion2", "continuity=C2"], name="cubic")
+    assert res.values == {a: 0, b: sp.Rational(-3, 2), c: sp.Rational(3, 4), d: sp.Rational(1, 4)}
+    assert res.kernel.pieces == normalised(catalogue.get("b-spline"), 1).pieces  # M4, exactly
+    assert res.objective == criteria(catalogue.get("b-spline")).l1
+    assert res.search.starts == 0 and res.search.method.startswith("none")

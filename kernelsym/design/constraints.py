@@ -109,18 +109,33 @@ def _at(expr: sp.Expr, point: sp.Expr, side: str) -> sp.Expr:
     return sp.expand(value)
 
 
+INTEGRAL_SECONDS = 30.0
+
+
+def integral(pieces, weight: sp.Expr, what: str) -> sp.Expr:
+    """The exact integral of weight * w over [0, R), piece by piece (SymPy, under a time limit)."""
+    from kernelsym.parse.timelimit import OutOfTime, time_limit
+
+    total = sp.Integer(0)
+    try:
+        with time_limit(INTEGRAL_SECONDS):
+            for p in pieces:
+                part = sp.integrate(sp.expand(weight * p.expr), (q, p.lo, p.hi))
+                if part.has(sp.Integral):
+                    raise KernelError(f"{what}: cannot integrate the family exactly on [{p.lo}, {p.hi})")
+                total += part
+    except OutOfTime:
+        raise KernelError(f"{what}: the exact integral took over {INTEGRAL_SECONDS:g} s: use a simpler family "
+                          "(polynomial pieces integrate at once)") from None
+    return sp.expand(total)
+
+
 def equations(req: Requirement, pieces, support: sp.Expr) -> list[tuple[str, sp.Expr]]:
     """(label, expression) pairs: the equations ``expression = 0`` of an equation requirement."""
     if req.key == "criterion2":
         return [("dw/dq(0+) = 0", _at(sp.diff(pieces[0].expr, q), sp.Integer(0), "+"))]
     if req.key == "moment2":
-        total = sp.Integer(0)
-        for p in pieces:
-            part = sp.integrate(sp.expand(q**2 * p.expr), (q, p.lo, p.hi))
-            if part.has(sp.Integral):
-                raise KernelError(f"moment2=0: cannot integrate q^2 w exactly on [{p.lo}, {p.hi})")
-            total += part
-        return [("integral of q^2 w over [0, R) = 0", sp.expand(total))]
+        return [("integral of q^2 w over [0, R) = 0", integral(pieces, q**2, "moment2=0"))]
     if req.key == "continuity":
         out = []
         for left, right in zip(pieces[:-1], pieces[1:], strict=True):

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
-from kernelsym.design.constraints import Requirement, equations, parse_requirements
+from kernelsym.design.constraints import Requirement, equations, integral, parse_requirements
 from kernelsym.design.family import Family, family
 from kernelsym.design.inequalities import bound_constraint, fourier_constraint, positive_constraint
 from kernelsym.design.search import Problem, SearchResult, search
@@ -98,14 +98,7 @@ def parse_objective(text: str):
 
 def _normalisation(pieces, free) -> sp.Expr:
     """I = 2 sum of \\int w dq over the pieces (Eq. 1, 1D), exact."""
-    total = sp.Integer(0)
-    for p in pieces:
-        part = sp.integrate(sp.expand(p.expr), (q, p.lo, p.hi))
-        if part.has(sp.Integral):
-            raise KernelError(f"cannot integrate the family exactly on [{p.lo}, {p.hi}): the normalisation "
-                              "(Eq. 1) is needed in closed form")
-        total += part
-    return sp.expand(2 * total)
+    return sp.expand(2 * integral(pieces, sp.Integer(1), "the normalisation (Eq. 1, needed in closed form)"))
 
 
 def _check_normalisation(integral: sp.Expr, free, bounds, points) -> None:
