@@ -61,7 +61,14 @@ def test_family_source_is_deterministic_and_takes_the_parameters_as_arguments():
     one = generate_family_source("w", pieces, fam.params, fam.support, 4 * b / 15 + sp.Rational(8, 5))
     two = generate_family_source("w", pieces, fam.params, fam.support, 4 * b / 15 + sp.Rational(8, 5))
     assert one == two
-    assert "def wdw(q, p):" in one and "    b = p[0]" in one and "0.26666666666666666*b + 1.6" in one
+    assert "def wdw(q, p):" in one and "    p_0 = p[0]  # b" in one and "0.26666666666666666*p_0 + 1.6" in one
+
+
+def test_parameter_names_cannot_clash_with_the_generated_code():
+    fam, code = _code("(1 - q/2)**3*(1 + 3*q/2 + p*q**2 + math*q**3 + np*q)", "p,math,np")
+    x = np.array([0.5, -0.1, 0.0])
+    w, _ = code.wdw(1.0, x)
+    assert w == pytest.approx(0.125 * (1 + 1.5 + 0.5 - 0.1), rel=1e-15)
 
 
 def test_family_code_integral_and_values():

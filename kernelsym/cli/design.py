@@ -35,7 +35,8 @@ def summary(data: dict, out: str | None) -> str:
     """The human-readable result."""
     rows = []
     for name, p in data["params"].items():
-        how = {"optimised": f"optimised in [{', '.join(p['bounds'])}]" if p["bounds"] else "optimised",
+        edge = " (at a bound)" if p.get("at_bound") else ""
+        how = {"optimised": f"optimised in [{', '.join(p['bounds'])}]{edge}",
                "fixed": f"fixed by {' and '.join(p['fixed_by'])}",
                "dependent": f"= {p['expression']} ({' and '.join(p['fixed_by'])})"}[p["role"]]
         rows.append([name, p["written"], how])

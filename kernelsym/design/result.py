@@ -96,7 +96,8 @@ def provenance(fam, reqs, bounds, objective_name, g, cand, values, objective: fl
             parts.append(f"{s} = {text(values[s])} ({how})")
         else:
             lo, hi = bounds[s]
-            parts.append(f"{s} = {text(values[s])} (optimised in [{lo}, {hi}])")
+            edge = ", at a bound" if _at_bound(values[s], (lo, hi)) else ""
+            parts.append(f"{s} = {text(values[s])} (optimised in [{lo}, {hi}]{edge})")
     grid_text = "the paper's grid" if abs(g.step - 0.01) < 1e-15 else f"a grid of step {g.step:g}"
     return (
         ("method", "kernelsym design"),
@@ -137,6 +138,12 @@ def _value(v) -> float:
     return float(sp.N(v, 30))
 
 
+def _at_bound(value, bounds) -> bool:
+    """The optimum sits on a bound (to 1e-9 of the width): the bounds, not the family, limited it."""
+    lo, hi = (float(b) for b in bounds)
+    return min(abs(float(value) - lo), abs(hi - float(value))) <= 1e-9 * (hi - lo)
+
+
 def params_json(d: Design) -> dict:
     out = {}
     for s in d.family.params:
@@ -148,7 +155,8 @@ def params_json(d: Design) -> dict:
                           "role": "dependent" if expr.free_symbols else "fixed",
                           "expression": sp.sstr(expr), "fixed_by": d.branch.fixed_by.get(s, [])})
         else:
-            entry.update({"exact": None, "role": "optimised", "expression": None, "fixed_by": []})
+            entry.update({"exact": None, "role": "optimised", "expression": None, "fixed_by": [],
+                          "at_bound": _at_bound(d.values[s], d.bounds[s])})
         out[s.name] = entry
     return out
 

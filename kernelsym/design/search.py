@@ -56,7 +56,8 @@ def _scan_points(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, float, str
         m = round(SCAN[n] ** (1 / n))
         axes = [np.linspace(0.0, 1.0, m)] * n
         unit = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=-1)
-        return lo + unit * (hi - lo), APART, f"a regular {' x '.join([str(m)] * n)} grid"
+        shape = f"{m} points" if n == 1 else " x ".join([str(m)] * n)
+        return lo + unit * (hi - lo), APART, f"a regular grid of {shape}"
     from scipy.stats import qmc
 
     unit = qmc.Sobol(n, scramble=False).random(SOBOL)

@@ -65,8 +65,18 @@ def _print(expr: sp.Expr) -> str:
         raise KernelError(f"no numeric code for {expr}: {type(exc).__name__}") from None
 
 
+def _local(i: int) -> sp.Symbol:
+    """The name parameter i gets in the generated code: ``p_0``, ``p_1``... (a declared name has no '_', so
+    it can never be shadowed by, or shadow, ``p``, ``q``, ``math`` or ``np``)."""
+    return sp.Symbol(f"p_{i}", real=True)
+
+
+def _locals(expr: sp.Expr, params) -> sp.Expr:
+    return sp.sympify(expr).xreplace({s: _local(i) for i, s in enumerate(params)})
+
+
 def _unpack(params: tuple[sp.Symbol, ...]) -> list[str]:
-    return [f"    {s.name} = p[{i}]" for i, s in enumerate(params)]
+    return [f"    p_{i} = p[{i}]  # {s.name}" for i, s in enumerate(params)]
 
 
 def _chain(name: str, doc: str, pieces, params, orders) -> str:
@@ -76,7 +86,8 @@ def _chain(name: str, doc: str, pieces, params, orders) -> str:
     for i, (_, hi, expr) in enumerate(pieces):
         test = f"q < {_lit(hi)}:"
         head = f"if {test}" if i == 0 else f"elif {test}"
-        lines += [f"    {head}", "        return " + ", ".join(_print(sp.diff(expr, q, n)) for n in orders)]
+        lines += [f"    {head}", "        return " + ", ".join(_print(_locals(sp.diff(expr, q, n), params))
+                                                      for n in orders)]
     lines += ["    else:", "        return " + ", ".join("0.0" for _ in orders)]
     return "\n".join(lines)
 
@@ -158,7 +169,7 @@ def generate_family_source(family_id: str, pieces, params: tuple[sp.Symbol, ...]
     ]
     integral_fn = "\n".join(["@njit(cache=True)", "def integral(p):",
                              '    """I(p): the integral of w(|x|; p) over the line (Eq. 1, 1D)."""',
-                             *_unpack(params), f"    return {_print(integral)}"])
+                             *_unpack(params), f"    return {_print(_locals(integral, params))}"])
     blocks = ["\n".join(header), integral_fn,
               _chain("wdw", "(w(q; p), dw/dq(q; p)) of the bare family, q >= 0.", pieces, params, (0, 1)),
               _chain("d2w", "d^2w/dq^2(q; p) of the bare family, q >= 0.", pieces, params, (2,)), _LOOPS]
