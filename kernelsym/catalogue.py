@@ -9,6 +9,8 @@ Decimals of the paper are entered as the exact fractions they denote (0.5 = 1/2,
 from __future__ import annotations
 
 import difflib
+import math
+from functools import cache
 
 import sympy as sp
 
@@ -76,6 +78,63 @@ EXTRA = (
 CATALOGUE = TABLE1 + EXTRA
 _BY_ID = {k.id: k for k in CATALOGUE}
 assert len(_BY_ID) == len(CATALOGUE), "kernel ids must be unique"
+
+
+def proportional(a: Kernel, b: Kernel) -> sp.Expr | None:
+    """The constant c with w_a = c w_b on [0, R) when there is one, else None.
+
+    Two kernels that differ only by a constant factor are the same kernel after normalisation, in every
+    dimension (sigma_d absorbs c). Decided exactly: the same support, then on each interval between the
+    union of both kernels' knots the pieces' difference w_a - c w_b cancels to zero, with c taken at an
+    interior rational point.
+    """
+    if sp.simplify(a.support - b.support) != 0:
+        return None
+    knots = sorted({sp.Integer(0), a.support, *a.knots, *b.knots}, key=lambda k: float(k) if k != sp.oo else math.inf)
+
+    def piece(k: Kernel, x):
+        return next(p.expr for p in k.pieces if bool(p.lo <= x) and (p.hi == sp.oo or bool(x < p.hi)))
+
+    spans = [(lo, hi) for lo, hi in zip(knots[:-1], knots[1:], strict=True)]
+    points = [lo + (hi - lo) * f if hi != sp.oo else lo + 4 * f for lo, hi in spans for f in (sp.Rational(1, 3),
+                                                                                            sp.Rational(3, 4))]
+    ratios = []
+    for x in points:  # a cheap numeric test first: most pairs differ at the first point
+        wa, wb = (float(piece(k, x).subs(q, x)) for k in (a, b))
+        if wb == 0 or wa == 0:
+            return None
+        ratios.append(wa / wb)
+        if abs(ratios[-1] - ratios[0]) > 1e-12 * abs(ratios[0]):
+            return None
+    x = points[0]
+    c = sp.nsimplify(piece(a, x).subs(q, x) / piece(b, x).subs(q, x))
+    for lo, hi in spans:
+        x = lo + 1 if hi == sp.oo else (lo + hi) / 2
+        if sp.expand(piece(a, x) - c * piece(b, x)) != 0 and sp.simplify(piece(a, x) - c * piece(b, x)) != 0:
+            return None
+    return c
+
+
+@cache
+def identities() -> tuple[tuple[str, str, sp.Expr], ...]:
+    """Catalogue kernels that are the same function after normalisation: (id, id of the same kernel, c = w/w').
+
+    The paper's Quartic, 5 (2 - q)^3 (3q + 2) / 128, is exactly Wendland's C2 kernel in 1D, (1 - q/2)^3 (3q/2 + 1),
+    times 5/8 (its sigma_1): (id "quartic", "wendland-c2-1d", 5/8).
+    """
+    out = []
+    for i, a in enumerate(CATALOGUE):
+        for b in CATALOGUE[i + 1:]:
+            if a.compact == b.compact and len(a.pieces) == len(b.pieces):
+                c = proportional(a, b)
+                if c is not None:
+                    out.append((a.id, b.id, c))
+    return tuple(out)
+
+
+def same_as(kernel_id: str) -> list[str]:
+    """The ids of the catalogue kernels that equal ``kernel_id``'s after normalisation."""
+    return [b if a == kernel_id else a for a, b, _ in identities() if kernel_id in (a, b)]
 
 
 def get(kernel_id: str) -> Kernel:

@@ -53,3 +53,26 @@ def test_table1_expressions_as_printed():
     assert sp.simplify(inverse - (1 / (2 + q) + (q - 6) / 16) / (sp.log(4) - R(5, 4))) == 0
     assert not inverse.has(sp.Float)
     assert all(not k.w.has(sp.Float) for k in catalogue.CATALOGUE)
+
+
+def test_the_papers_quartic_is_wendland_c2_after_normalisation():
+    """5 (2 - q)^3 (3q + 2) / 128 = 5/8 (1 - q/2)^3 (3q/2 + 1): the only such pair in the catalogue."""
+    from kernelsym.catalogue import identities, proportional, same_as
+
+    assert identities() == (("quartic", "wendland-c2-1d", sp.Rational(5, 8)),)
+    assert same_as("wendland-c2-1d") == ["quartic"] and same_as("b-spline") == []
+    b = catalogue.get("b-spline")
+    assert proportional(b.scaled(3), b) == 3 and proportional(b, catalogue.get("q-spline")) is None
+    assert proportional(catalogue.get("quadric-1"), catalogue.get("quadric-2")) is None
+
+
+def test_kernelsym_list_says_so(capsys):
+    import json
+
+    from kernelsym.cli import main
+
+    assert main(["list"]) == 0
+    assert "Quartic [quartic] is Wendland C2 (1D) [wendland-c2-1d] times 5/8" in capsys.readouterr().out
+    assert main(["list", "--json", "-"]) == 0
+    rows = {r["id"]: r for r in json.loads(capsys.readouterr().out)}
+    assert rows["quartic"]["same_as"] == ["wendland-c2-1d"] and rows["gaussian"]["same_as"] == []

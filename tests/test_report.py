@@ -18,6 +18,7 @@ SMALL = ["report", "b-spline", "quadric-1", "--shocktube", "b-spline", "--partic
          "--no-figures", "--quiet"]
 FIXED_VERSIONS = {"python": "3.x", "kernelsym": "0.1.0", "sympy": "x", "numpy": "x", "numba": "x", "mpmath": "x",
                   "matplotlib": "x"}
+FIXED_PROVENANCE = {"version": "0.1.0", "command": "kernelsym report b-spline quadric-1 (test)", "commit": None}
 WENDLAND = "Piecewise(((1-q/2)**3*(3*q/2+1), q < 2), (0, True))"
 
 
@@ -30,6 +31,7 @@ def small(tmp_path_factory):
     """The small report twice (b-spline + quadric-1, shock tube for b-spline at N = 400), versions pinned."""
     mp = pytest.MonkeyPatch()
     mp.setattr(D, "versions", lambda: dict(FIXED_VERSIONS))
+    mp.setattr(D, "provenance", lambda command=None: dict(FIXED_PROVENANCE))
     outs = []
     try:
         for i in range(2):

@@ -240,6 +240,7 @@ def dispatch(prog: str, commands: dict[str, str], argv: list[str] | None, descri
         with warnings.catch_warnings():
             warnings.showwarning = _warning_line
             args = parser.parse_args(json_argv(list(sys.argv[1:] if argv is None else argv)))
+            args.argv = [prog, *(sys.argv[1:] if argv is None else argv)]  # the exact command line (provenance)
             if args.command is None:
                 raise UsageError(f"give a command: {', '.join(commands)} (see '{prog} --help')")
             return _run(modules, args, prog)

@@ -22,7 +22,17 @@ def rows() -> list[dict]:
 
     return [{"id": k.id, "number": k.number, "name": k.name,
              "support": float(k.support) if k.compact else None, "support_exact": str(k.support),
-             "reference": _reference(k), "references": list(k.references)} for k in catalogue.CATALOGUE]
+             "reference": _reference(k), "references": list(k.references), "same_as": catalogue.same_as(k.id)}
+            for k in catalogue.CATALOGUE]
+
+
+def identity_notes() -> list[str]:
+    """One line per pair of catalogue kernels that are the same function after normalisation."""
+    from kernelsym import catalogue
+
+    names = {k.id: k.name for k in catalogue.CATALOGUE}
+    return [f"note: {names[a]} [{a}] is {names[b]} [{b}] times {c} (the same kernel after normalisation)"
+            for a, b, c in catalogue.identities()]
 
 
 def run(args) -> int:
@@ -33,4 +43,6 @@ def run(args) -> int:
         body = [[r["id"], r["number"] or "-", r["name"], r["support_exact"] if r["support"] is not None else "inf",
                  r["reference"]] for r in data]
         print(table(body, ["id", "no.", "name", "support", "reference"]))
+        for line in identity_notes():
+            print(line)
     return EXIT_OK

@@ -47,6 +47,9 @@ def add_arguments(parser) -> None:
                         help="compile report.pdf where LaTeX is installed (default: yes)")
     parser.add_argument("--figures", action=argparse.BooleanOptionalAction, default=True,
                         help="draw the figures (default: yes)")
+    parser.add_argument("--placement", choices=("cell", "edge", "liu"), default="cell",
+                        help="shock-tube particle layout (default cell centres; liu: the paper's set-up, Liu & Liu's "
+                             "code); the B-spline is shown in both cell and liu layouts either way")
     add_json_argument(parser)
 
 
@@ -101,8 +104,12 @@ def run(args) -> int:
 
     if args.export is not None and Path(args.export).parent != Path(args.out):
         check_output(args.export, "--export", kind="dir")  # inside --out: --out itself was checked
+    import shlex
+
+    command = shlex.join(getattr(args, "argv", None) or ["kernelsym", "report"])
     files = make_report(kernels, shock, args.out, pdf=args.pdf, figures=args.figures, particles=args.particles,
-                        progress=None if args.quiet else say, warn=warn, export_dir=args.export)
+                        placement=args.placement, command=command, progress=None if args.quiet else say, warn=warn,
+                        export_dir=args.export)
     emit_json(files.data, args.json)
     if not args.quiet:
         pages = files.data.get("output", {}).get("pages")

@@ -90,7 +90,7 @@ class _Stages:
         self.warn(f"warning: {stage} of {kid} failed: {message}")
 
 
-def _start_shocktubes(kernels, particles: int):
+def _start_shocktubes(kernels, particles: int, placement: str = "cell"):
     """Submit the runs to one spawned worker process, so they overlap the analysis; None to run them here.
 
     Only with two or more runs and two or more CPUs (a worker costs its start-up, ~2 s). The runs stay
@@ -102,17 +102,17 @@ def _start_shocktubes(kernels, particles: int):
     from concurrent.futures import ProcessPoolExecutor
 
     pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
-    return pool, [pool.submit(D.shock_task, (k, particles)) for k in kernels]
+    return pool, [pool.submit(D.shock_task, (k, particles, placement)) for k in kernels]
 
 
-def _shocktubes(st: _Stages, kernels, particles: int, started) -> tuple[list[dict], list]:
+def _shocktubes(st: _Stages, kernels, particles: int, started, placement: str = "cell") -> tuple[list[dict], list]:
     """Every shock-tube run (single-threaded, deterministic); an exception becomes a ``failed`` run."""
     runs, results = [], []
     start = time.perf_counter()
     for i, kernel in enumerate(kernels, start=1):
         t0 = time.perf_counter()
         try:
-            result = started[1][i - 1].result() if started else D.shock_task((kernel, particles))
+            result = started[1][i - 1].result() if started else D.shock_task((kernel, particles, placement))
         except Exception as exc:  # the worker died or the task did not pickle
             result = exc
         if isinstance(result, Exception):
@@ -138,10 +138,11 @@ def _shocktubes(st: _Stages, kernels, particles: int, started) -> tuple[list[dic
     return runs, results
 
 
-def _move_figures(produced: dict, fig_dir: Path) -> dict:
+def _move_figures(produced: dict, fig_dir: Path, written: list | None = None) -> dict:
     """Move the files a figure function wrote (name -> path or [paths]) into ``fig_dir`` with ``os.replace``.
 
-    Returns name -> path relative to the report directory, the PDF where there is one (vector, for LaTeX).
+    Returns name -> path relative to the report directory, the PDF where there is one (vector, for LaTeX);
+    every moved file is appended to ``written`` (the manifest's list).
     """
     fig_dir.mkdir(parents=True, exist_ok=True)
     out = {}
@@ -149,13 +150,15 @@ def _move_figures(produced: dict, fig_dir: Path) -> dict:
         paths = [Path(p) for p in (paths if isinstance(paths, (list, tuple)) else [paths])]
         for p in paths:
             os.replace(p, fig_dir / p.name)
+            if written is not None:
+                written.append(fig_dir / p.name)
         best = next((p for p in paths if p.suffix == ".pdf"), paths[0] if paths else None)
         if best is not None:
             out[name] = f"{fig_dir.name}/{best.name}"
     return out
 
 
-def _criteria_figures(st: _Stages, kernels, out_dir: Path) -> tuple[dict, dict]:
+def _criteria_figures(st: _Stages, kernels, out_dir: Path, written: list) -> tuple[dict, dict]:
     """Figs. 2-6 and the M/N maps of the kernels not in the paper (kernelsym.figures); name -> path, notes.
 
     Drawn while the shock tubes still run in their worker: they need only the criteria.
@@ -173,7 +176,7 @@ def _criteria_figures(st: _Stages, kernels, out_dir: Path) -> tuple[dict, dict]:
             for k in kernels:
                 if D.source_of(k) != "paper":
                     drawn[f"map-{k.id}"] = paper_figures.map_figure(k, tmp)
-            figures.update(_move_figures(drawn, out_dir / "figures"))
+            figures.update(_move_figures(drawn, out_dir / "figures", written))
             notes.update(getattr(paper_figures, "CONVENTIONS", {}))
         except Exception as exc:
             st.fail(None, "figures", exc, "Figs. 2-6")
@@ -184,7 +187,7 @@ def _criteria_figures(st: _Stages, kernels, out_dir: Path) -> tuple[dict, dict]:
     return figures, notes
 
 
-def _shocktube_figure(st: _Stages, results, particles: int, out_dir: Path) -> tuple[dict, list]:
+def _shocktube_figure(st: _Stages, results, particles: int, out_dir: Path, written: list) -> tuple[dict, list]:
     """Fig. 7 (sph.plotting) of the runs that reached the end time; name -> path, and the kernels drawn.
 
     An unstable run stops at its failure step, so its particles are not a profile at the end time: it
@@ -201,7 +204,7 @@ def _shocktube_figure(st: _Stages, results, particles: int, out_dir: Path) -> tu
             _, sol, t_end = D.exact_solution(particles)
             for suffix in (".pdf", ".png"):
                 plotting.save(plotting.figure7(done, sol, t_end), tmp / f"fig7{suffix}")
-            figures.update(_move_figures({"fig7": [tmp / "fig7.pdf", tmp / "fig7.png"]}, out_dir / "figures"))
+            figures.update(_move_figures({"fig7": [tmp / "fig7.pdf", tmp / "fig7.png"]}, out_dir / "figures", written))
             drawn = [r.summary["kernel"] for r in done]
         except Exception as exc:
             st.fail(None, "figures", exc, "Fig. 7")
@@ -213,7 +216,8 @@ def _shocktube_figure(st: _Stages, results, particles: int, out_dir: Path) -> tu
 
 
 def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: bool = True, particles: int = 400,
-                progress=None, warn=None, export_dir=None) -> ReportFiles:
+                placement: str = "cell", command: str | None = None, progress=None, warn=None,
+                export_dir=None) -> ReportFiles:
     """Build, render and (where LaTeX is installed) compile the report into ``out_dir``.
 
     Parameters
@@ -228,6 +232,11 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
         Compile the PDF; draw the figures.
     particles : int
         Shock-tube particle count (the paper's 400).
+    placement : {"cell", "edge", "liu"}
+        The shock tube's particle layout (:mod:`sph.scenes.shocktube`); the B-spline is also run in the
+        cell-centred and the paper's layout, side by side.
+    command : str, optional
+        The command line that made the report, for its provenance (default ``kernelsym report``).
     progress, warn : callable, optional
         ``progress(line)`` for stage-by-stage progress (None: silent); ``warn(line)`` for failures
         (default: stderr).
@@ -242,11 +251,14 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
 
     warn = warn or (lambda line: print(line, file=sys.stderr))
     st, t_all = _Stages(progress, warn), time.perf_counter()
+    from kernelsym.report import manifest
+
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    previous, written = manifest.read(out_dir), []
     kernels = list(kernels) + [k for k in shock_kernels if k not in kernels]
     entries = [D.kernel_entry(k) for k in kernels]
-    started = _start_shocktubes(shock_kernels, particles)
+    started = _start_shocktubes(shock_kernels, particles, placement)
     fig_paths, notes, fig7_runs = {}, {}, []
     try:
         st.each("analysis", entries, kernels, D.analysis_section)
@@ -254,21 +266,30 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
         st.each("criteria", entries, kernels, lambda k: {"criteria": D.criteria_section(k, g)})
         if figures:
             fig_paths, notes = _criteria_figures(
-                st, [k for k, e in zip(kernels, entries, strict=True) if e["criteria"]], out_dir)
+                st, [k for k, e in zip(kernels, entries, strict=True) if e["criteria"]], out_dir, written)
         stability_figure = S.stage(st, entries, kernels, shock_kernels, out_dir, figures)
-        runs, results = _shocktubes(st, shock_kernels, particles, started) if shock_kernels else ([], [])
+        if stability_figure:  # the chart and its PNG twin belong to this run's manifest
+            written += sorted((out_dir / "figures").glob(Path(stability_figure).stem + ".*"))
+        runs, results = _shocktubes(st, shock_kernels, particles, started, placement) if shock_kernels else ([], [])
     finally:
         if started:
             started[0].shutdown(wait=True, cancel_futures=True)
-    shocktube = D.shocktube_section(runs, particles) if shock_kernels else None
+    placements = None
+    if shock_kernels:
+        try:
+            placements = D.placement_section(particles)
+        except Exception as exc:  # the comparison is a side table: its failure is reported, not fatal
+            st.fail(None, "shocktube", exc, "placements")
+    shocktube = D.shocktube_section(runs, particles, placement, placements) if shock_kernels else None
     if figures and shock_kernels:
-        fig7, fig7_runs = _shocktube_figure(st, results, particles, out_dir)
+        fig7, fig7_runs = _shocktube_figure(st, results, particles, out_dir, written)
         fig_paths.update(fig7)
     st.timing["figures"] = st.timing.get("figures_criteria", 0.0) + st.timing.get("figures_shocktube", 0.0)
     grid_data = D.grid_section(g)
     data = D.assemble(entries, grid_data, shocktube,
                       {"requested": figures, "files": fig_paths, "fig7_runs": fig7_runs}, st.failures,
-                      D.conventions(entries, grid_data, shocktube, notes))
+                      D.conventions(entries, grid_data, shocktube, notes), D.provenance(command),
+                      D.identities_section(kernels))
     data["stability_figure"] = stability_figure
     data["designed"] = designed_data(kernels)  # how each kernel made by kernelsym design was made
     if export_dir is not None:
@@ -281,6 +302,7 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
     t0 = time.perf_counter()
     tex_path = out_dir / "report.tex"
     write_atomic(tex_path, R.render(data))
+    written.append(tex_path)
     st.timing["render"] = time.perf_counter() - t0
     st.say(f"render: {tex_path} ({st.timing['render']:.1f} s)")
     pdf_path, pdf_message = None, None
@@ -289,6 +311,7 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
         outcome = P.compile_pdf(tex_path, out_dir)
         st.timing["pdf"] = time.perf_counter() - t0
         pdf_path, pdf_message = outcome.pdf, outcome.message
+        written += [p for p in (outcome.pdf, out_dir / "report.log") if p is not None and p.exists()]
         data["output"] = {"pdf": None if outcome.pdf is None else outcome.pdf.name, "pages": outcome.pages,
                           "engine": outcome.engine, "errors": outcome.errors}
         if outcome.pdf is not None:
@@ -298,5 +321,13 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
     st.timing["total"] = time.perf_counter() - t_all
     data["timing"] = st.timing
     json_path = out_dir / "report.json"
+    written.append(json_path)
+    files = manifest.relative(out_dir, written)
+    removed = manifest.stale(out_dir, previous, files)
+    data["manifest"] = {"file": manifest.NAME, "files": files,
+                        "removed": [p.relative_to(out_dir.resolve()).as_posix() for p in removed]}
     write_atomic(json_path, dumps(data))
+    for path in removed:
+        path.unlink()
+    write_atomic(out_dir / manifest.NAME, manifest.text(files))
     return ReportFiles(out_dir, tex_path, json_path, pdf_path, pdf_message, data)

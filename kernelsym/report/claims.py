@@ -46,8 +46,39 @@ def _uncheckable(cid, where, claim, test, missing, what):
                   {"missing": missing}, "Run the report with these kernels (the default set has them all).")
 
 
+def eq10(data: dict) -> dict:
+    """The data with N in the paper's own convention (Eq. 10 as printed, N_Eq10 = alpha N): l2, max |N|, the
+    spread and worst point of N, and the per-alpha columns of |N| rescaled (:func:`kernelsym.report.data.eq10_section`).
+    """
+    import copy
+
+    out = copy.deepcopy(data)
+    alphas = (data.get("grid") or {}).get("alpha") or []
+    for e in out["kernels"]:
+        c = e.get("criteria")
+        if not c or "eq10" not in c:
+            continue
+        q = c["eq10"]
+        c["l2"], c["max_abs_N"], c["worst_N"] = q["l2"], q["max_abs_N"], q["worst_N"]
+        c["spread"] = {**c["spread"], "N": q["spread_N"]}
+        cols = c["per_alpha"]["N"]
+        for key in ("max", "max_end", "max_interior"):
+            cols[key] = [v * a for v, a in zip(cols[key], alphas, strict=True)]
+        c["N_half"] = {**c["N_half"], "max": c["N_half"]["max"] * max(alphas, default=1.0)}
+    return out
+
+
 def evaluate(data: dict) -> list[dict]:
-    """Every claim of :data:`CLAIMS`, in the paper's order, evaluated from ``data``."""
+    """Every claim of :data:`CLAIMS`, in the paper's order, evaluated from ``data`` under this computation's N and
+    under the paper's Eq. 10 N (:func:`eq10`): ``convention`` = ``{"dependent", "verdict_eq10", "result_eq10"}``."""
+    here, paper = _evaluate(data), _evaluate(eq10(data))
+    for c, p in zip(here, paper, strict=True):
+        c["convention"] = {"dependent": c["verdict"] != p["verdict"], "verdict_eq10": p["verdict"],
+                           "result_eq10": p["result"] if p["result"] != c["result"] else None}
+    return here
+
+
+def _evaluate(data: dict) -> list[dict]:
     d = Lookup(data)
     out = []
     for fn in CLAIMS:

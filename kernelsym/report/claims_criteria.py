@@ -183,7 +183,9 @@ def _n_half(d):
 @claim("flat-gaussian-qspline", "Sect. 4, Figs. 2-5",
        "M and N of the Gaussian and Q-spline kernels are independent of u/d and of alpha.",
        "max |M - 1| and max |N| over the whole grid: are these two the two flattest of the ten for both? partly "
-       "when both are among the three flattest, or the two flattest for one of M, N.")
+       "when both are among the three flattest, or the two flattest for one of M, N; and at alpha = 1, set against "
+       "the kernels that are exact partitions of unity there (M = 1, N = 0 for every u/d): when another kernel is "
+       "exact at alpha = 1 and one of the two is not, the claim holds only partly.")
 @needs("criteria")
 def _flat(d):
     pair = ("gaussian", "q-spline")
@@ -198,14 +200,27 @@ def _flat(d):
     verdict = REPRODUCED if all(best2) else PARTLY if best3 or any(best2) else NOT
     result = "; ".join(f"{d.name(k)}: max |M-1| = {g3(numbers['max_dev_M'][k])}, max |N| = "
                        f"{g3(numbers['max_abs_N'][k])}" for k in pair)
-    exact_at_1 = [k for k in PAPER if k not in pair and
-                  max(d.section(k, "criteria")["alpha_1"][x] for x in ("max_dev_M", "max_abs_N")) <= EXACT]
+    at_1 = {k: d.section(k, "criteria")["alpha_1"] for k in PAPER}
+    exact_at_1 = [k for k in PAPER if max(at_1[k][x] for x in ("max_dev_M", "max_abs_N")) <= EXACT]
+    inexact_pair = [k for k in pair if k not in exact_at_1]
+    beaten = [k for k in exact_at_1 if k not in pair]
     note = ""
-    if exact_at_1:
+    if beaten and inexact_pair:
+        verdict = PARTLY if verdict == REPRODUCED else verdict
+        verb = "is" if len(exact_at_1) == 1 else "are"
+        result += ("; at alpha = 1 " + d.names(exact_at_1) + f" {verb} exact partitions of unity (M = 1, N = 0 "
+                   "for every u/d) while " + ", ".join(
+                       f"{d.name(k)} is off by {g3(at_1[k]['max_dev_M'])} (M) and {g3(at_1[k]['max_abs_N'])} (N)"
+                       for k in inexact_pair))
+        note = ("Flatness over the grid is relative: at the paper's usual alpha = 1 the exact partitions of unity beat "
+                f"{d.names(inexact_pair)}, whose M and N do depend on u/d and alpha (over the grid its worst |N| is "
+                + ", ".join(g3(numbers['max_abs_N'][k]) for k in inexact_pair) + ").")
+    elif beaten:
         verb = "meets" if len(exact_at_1) == 1 else "meet"
         note = (f"At alpha = 1 alone, {d.names(exact_at_1)} {verb} criteria 1 and 3 exactly (M = 1, N = 0 for "
                 "every u: a partition of unity), so at that alpha these two are not the only flat kernels.")
-    return verdict, result, {**numbers, "places": places, "exact_at_alpha_1": exact_at_1}, note
+    return verdict, result, {**numbers, "places": places, "exact_at_alpha_1": exact_at_1,
+                             "alpha_1": {k: at_1[k] for k in pair}}, note
 
 
 @claim("alpha-sensitive", "Sect. 4, Figs. 4-5",

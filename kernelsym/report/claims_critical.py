@@ -22,6 +22,7 @@ from kernelsym.report.verdicts import (
     Uncheckable,
     claim,
     g3,
+    ordinal,
     rankdata,
     spearman,
 )
@@ -51,6 +52,22 @@ def _left_out(d: Lookup, ids: list, err: list) -> tuple[list, list]:
         elif np.sign(r["l1"] - r["l2"]) != sign:
             flips.append(k)
     return ties, flips
+
+
+def premise(d: Lookup) -> tuple[bool | None, str]:
+    """The paper's premise (Sect. 5): Quadric 2 has the largest l1 of the ten kernels. (holds?, sentence)."""
+    done = [k for k in PAPER if d.section(k, "criteria")]
+    if "quadric-2" not in done or len(done) < 2:
+        return None, ""
+    l1 = {k: d.section(k, "criteria")["l1"] for k in done}
+    top = max(done, key=lambda k: (l1[k], -PAPER.index(k)))
+    if top == "quadric-2":
+        return True, f"The paper's premise holds here: Quadric 2 has the largest l1 of the {len(done)} kernels. "
+    place = 1 + sum(l1[k] > l1["quadric-2"] for k in done)
+    return False, (f"The paper's premise, that Quadric 2 has the largest l1, is false here: of the {len(done)} "
+                   f"kernels the largest l1 is {d.name(top)}'s ({g3(l1[top])}) and Quadric 2's "
+                   f"({g3(l1['quadric-2'])}) is the {ordinal(place)} largest, so Quadric 2's poor run cannot show that "
+                   "criterion 1 is the more critical. ")
 
 
 def _paper_argument(d: Lookup, ids: list, err: list) -> str:
@@ -126,7 +143,9 @@ def _critical(d):
     if None not in logs.values():
         result += (f" (Pearson of the logarithms over the {len(stable)} stable runs: {logs['l1']:.3f}, "
                    f"{logs['l2']:.3f})")
-    argument, decide = _paper_argument(d, ids, err), _separable(d)
+    holds, stated = premise(d)
+    numbers["premise_holds"] = holds
+    argument, decide = stated + _paper_argument(d, ids, err), _separable(d)
     if numbers["l1_rank"] == numbers["l2_rank"]:
         return UNCHECKABLE, result, numbers, (
             "The l1 and l2 rankings of these kernels coincide, so the rank test cannot separate criterion 1 from "

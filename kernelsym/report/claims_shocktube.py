@@ -22,6 +22,9 @@ from kernelsym.report.verdicts import (
 
 SHOCK = ("q-spline", "quadric-1", "quadric-2", "quartic")  # the kernels the paper runs
 FAR = 3.0  # "far from exact": density L1 at least FAR times the median of the other runs
+NOISE = 10.0  # "unstable" without a crash: velocity rms where the gas is at rest >= NOISE x the others' median
+ENERGY = 100.0  # ... and its energy change >= ENERGY x the others' median
+EXPLAINED = 0.5  # a measured undisturbed-state error within 50 % of M(0, alpha) - 1 is explained by criterion 1
 AGREE = 0.05  # "agrees well": relative L1 of density and pressure below 5 %
 
 
@@ -46,11 +49,38 @@ def _probe_status(run: dict, factor: float) -> str | None:
     return next((p["status"] for p in run.get("probes") or [] if p["dt_factor"] == factor), None)
 
 
+def _evidence(run: dict) -> dict | None:
+    """The run's dt-independent evidence (sph.run: velocity rms at rest, energy change), None when absent."""
+    ev = run.get("evidence")
+    return ev if ev and ev.get("velocity_rms_at_rest") is not None and ev.get("energy_error") is not None else None
+
+
+def _probe_words(run: dict, others: dict) -> tuple[str, list, list]:
+    """The runs at other time steps as supporting evidence: text, and the factors where Quadric 2 alone failed
+    (most other runs stable there) or failed with the others."""
+    own, shared, words = [], [], []
+    for p in run.get("probes") or []:
+        if p["status"] != "unstable":
+            continue
+        tried = [_probe_status(r, p["dt_factor"]) for r in others.values()]
+        stable = sum(t == "ok" for t in tried)
+        compared = sum(t is not None for t in tried)
+        (own if 2 * stable > compared or not compared else shared).append(p["dt_factor"])
+        f = p["failure"]
+        words.append(f"at {g3(p['dt_factor'])} times the time step (Courant {g3(p['courant'])}) it goes unstable at "
+                      f"step {f['step']} of {p['steps']} (t = {g3(f['time'])}: {f['reason']}), "
+                      + (f"where {stable} of {compared} other runs stay stable" if compared else
+                         "no other run tried at that time step"))
+    return "; ".join(words), own, shared
+
+
 @claim("quadric2-shock", "Sect. 5, Fig. 7", "With Quadric 2 the results are unstable and far from the exact solution.",
-       f"the run's status, and the same run at half and twice the time step; its density L1 error against the "
-       f"median of the other runs (far: at least {FAR:g} times). reproduced when it is far and the run goes unstable, "
-       "or the same run goes unstable at another time step at which most other runs stay stable (an instability "
-       "of Quadric 2, not of that time step); partly when it is far but no such instability is found.")
+       f"far: the density L1 error at least {FAR:g} times the median of the other runs. Unstable, from evidence that "
+       f"does not depend on the time step: the rms velocity where the exact gas is still at rest at least {NOISE:g} "
+       f"times, and the relative energy change at least {ENERGY:g} times, the other runs' medians (or the run "
+       "stops). reproduced when both hold; partly when one does. The same run at half and twice the time step is "
+       "supporting evidence (the reason of each failure is given); without the evidence it decides: an instability "
+       "at a time step where most other runs stay stable counts.")
 @needs(None, (), runs=("quadric-2",))
 def _q2_shock(d):
     run = _run(d, "quadric-2")
@@ -64,19 +94,34 @@ def _q2_shock(d):
     far = ratio >= FAR
     result = (f"stable to the end at the scene's time step; density L1 = {g3(density_l1(run))}, {ratio:.3g} times "
               f"the median of the other runs ({g3(median)})")
-    own, shared = [], []
-    for p in run.get("probes") or []:
-        if p["status"] != "unstable":
-            continue
-        tried = [_probe_status(r, p["dt_factor"]) for r in others.values()]
-        stable = sum(t == "ok" for t in tried)
-        compared = sum(t is not None for t in tried)
-        (own if 2 * stable > compared or not compared else shared).append(p["dt_factor"])
-        f = p["failure"]
-        result += (f"; at {g3(p['dt_factor'])} times the time step (Courant {g3(p['courant'])}) it goes unstable at "
-                   f"step {f['step']} of {p['steps']} (t = {g3(f['time'])}: {f['reason']}), "
-                   + (f"where {stable} of {compared} other runs stay stable" if compared else
-                      "no other run tried at that time step"))
+    numbers = {"status": "ok", "density_L1": density_l1(run), "median_others": median, "ratio": ratio}
+    probes, own, shared = _probe_words(run, others)
+    numbers.update({"unstable_probes": own + shared, "own_instability": own})
+    ev, ev_others = _evidence(run), [e for e in (_evidence(r) for r in others.values()) if e is not None]
+    if ev is not None and ev_others:
+        rms = float(np.median([e["velocity_rms_at_rest"] for e in ev_others]))
+        energy = float(np.median([abs(e["energy_error"]) for e in ev_others]))
+        noisy = ev["velocity_rms_at_rest"] >= NOISE * rms
+        leaky = abs(ev["energy_error"]) >= ENERGY * energy
+        right = ((ev.get("undisturbed") or {}).get("right") or {}).get("density_error")
+        result += (f"; where the exact gas is at rest its velocity rms is {g3(ev['velocity_rms_at_rest'])} against "
+                   f"a median {g3(rms)} of the others, its energy changes by {g3(ev['energy_error'])} (others' median "
+                   f"|change| {g3(energy)})" + ("" if right is None else
+                                                 f", its undisturbed right state's density is off by {right:+.1%}"))
+        if probes:
+            result += "; supporting: " + probes
+        numbers.update({"velocity_rms_at_rest": ev["velocity_rms_at_rest"], "median_rms_others": rms,
+                        "energy_error": ev["energy_error"], "median_energy_others": energy, "noisy": noisy,
+                        "energy_not_conserved": leaky, "right_state_density_error": right, "basis": "evidence"})
+        unstable = noisy and leaky
+        verdict = REPRODUCED if far and unstable else PARTLY if far or unstable else NOT
+        note = ("The verdict rests on the gas that should be at rest and on the energy, which do not depend on the "
+                "time step; the runs at other time steps only support it." if unstable else
+                "No dt-independent sign of instability: the run is far from exact but its gas at rest stays quiet.")
+        return verdict, result, numbers, note
+    if probes:
+        result += "; " + probes
+    numbers["basis"] = "time steps"
     verdict = (REPRODUCED if own else PARTLY) if far else NOT
     stable_at = ["the scene's"] + [f"{g3(p['dt_factor'])} times the" for p in run.get("probes") or []
                                    if p["status"] == "ok"]
@@ -92,15 +137,27 @@ def _q2_shock(d):
     if not own and far:
         note += ("The paper does not state its integrator, end treatment or viscosity parameters (ours are in "
                  "Conventions).")
-    return verdict, result, {"status": "ok", "density_L1": density_l1(run), "median_others": median,
-                             "ratio": ratio, "unstable_probes": own + shared, "own_instability": own}, note.strip()
+    return verdict, result, numbers, note.strip()
+
+
+def _scene_M(d: Lookup, kid: str, side: str) -> tuple[float | None, float | None]:
+    """(alpha, M(0, alpha)) of ``kid`` at the scene's ``side`` (the shock-tube section's scene_criteria)."""
+    sc = ((d.data.get("shocktube") or {}).get("scene_criteria") or {}).get(kid) or d.runs[kid].get("scene_criteria")
+    return (None, None) if not sc else (sc[side]["alpha"], sc[side]["M"])
+
+
+def _undisturbed(run: dict, side: str) -> float | None:
+    ev = run.get("evidence") or {}
+    return ((ev.get("undisturbed") or {}).get(side) or {}).get("density_error")
 
 
 @claim("quadric1-front", "Sect. 5, Fig. 7",
        "Quadric 1 gives a slightly larger density and pressure than the exact solution in front of the shock.",
        "mean signed error (SPH - exact) of density and pressure just ahead of the exact shock (x_s < x <= x_s + 3h), "
        "Quadric 1 against Q-spline and Quartic: reproduced when positive for both fields and larger than both "
-       "others'; partly when positive but not larger, or when this holds on the plateau behind the shock instead.")
+       "others'; partly when positive but not larger, or when this holds on the plateau behind the shock instead. "
+       "The cause is argued from the criteria at the scene's alpha = h/d (2 on the right): M(0, alpha) - 1 beside the "
+       "measured error of the undisturbed right state's density.")
 @needs(None, (), runs=("quadric-1", "q-spline", "quartic"))
 def _q1_front(d):
     runs = {k: _run(d, k) for k in ("quadric-1", "q-spline", "quartic")}
@@ -121,13 +178,30 @@ def _q1_front(d):
     pos, larger, ahead = over("ahead")
     _, larger_plateau, plateau = over("plateau")
     verdict = REPRODUCED if larger else PARTLY if pos or larger_plateau else NOT
-    result = "; ".join(
+    result = "mean signed errors " + "; ".join(
         f"{region}: " + ", ".join(f"{d.name(k)} rho {g3(runs[k]['near_shock'][region]['density'])} p "
                                   f"{g3(runs[k]['near_shock'][region]['pressure'])}" for k in runs)
         for region in ("ahead", "plateau"))
     numbers = {k: r["near_shock"] for k, r in runs.items()}
-    return verdict, "mean signed errors " + result, numbers, \
-        "" if verdict == REPRODUCED else "'In front of the shock' is read as the undisturbed gas just ahead of it."
+    alpha, M = _scene_M(d, "quadric-1", "right")
+    measured = _undisturbed(runs["quadric-1"], "right")
+    notes = [] if verdict == REPRODUCED else ["'In front of the shock' is read as the undisturbed gas just ahead of it."]
+    if M is not None and measured is not None:
+        others = {k: _undisturbed(runs[k], "right") for k in ("q-spline", "quartic")}
+        explained = abs(measured - (M - 1.0)) <= EXPLAINED * abs(M - 1.0) and abs(M - 1.0) > 1e-12
+        numbers["scene"] = {"alpha_right": alpha, "M_right": M, "undisturbed_right_error": measured,
+                            "others_undisturbed_right_error": others, "explained_by_criterion1": explained}
+        result += (f"; at the scene's right alpha = h/d = {alpha:g}, M(0, alpha) = {M:.6g} ({M - 1.0:+.2%}), and the "
+                   f"undisturbed right state's density is measured {measured:+.2%} off (" + ", ".join(
+                       f"{d.name(k)} {v:+.2%}" for k, v in others.items() if v is not None) + ")")
+        if explained:
+            notes.append(f"The excess is criterion 1 at the scene's alpha: on the right lattice (h/d = {alpha:g}) "
+                         f"Quadric 1's density sum gives M(0, {alpha:g}) = {M:.6g} times the true density, which the "
+                         "measured undisturbed state matches; the paper ascribes it to criterion 2 (dW/dq(0) != 0), "
+                         "which does not enter a density sum.")
+        else:
+            notes.append(f"M(0, {alpha:g}) - 1 = {M - 1.0:+.2%} does not account for the measured {measured:+.2%}.")
+    return verdict, result, numbers, " ".join(notes)
 
 
 @claim("agree-well", "Sect. 5, Fig. 7", "Q-spline and Quartic agree well with the exact solution in [-0.4, 0.4].",

@@ -111,7 +111,42 @@ def criteria_section(kernel, g) -> dict:
         "spread": {"M": float((c.M.max(axis=1) - c.M.min(axis=1)).max()),
                    "N": float((c.N.max(axis=1) - c.N.min(axis=1)).max())},
         "per_alpha": {"M": _columns(c.M - 1.0, s), "N": _columns(c.N, s)},
+        "eq10": eq10_section(c),
     }
+
+
+def eq10_section(c) -> dict:
+    """The criterion-3 numbers under the paper's own convention for N (Eq. 10 as printed).
+
+    The paper's N is sum_k W'(|u/d - k|/alpha) sign(u/d - k), without the factor 1/alpha of the normalised N used
+    here (whose target 0 is the same, but whose size does not grow with the number of neighbours): N_Eq10 = alpha N.
+    ``l2``, ``max_abs_N``, ``spread_N`` and ``worst_N`` recomputed with it.
+    """
+    n = c.N * c.grid.alpha[None, :]
+    i, j = np.unravel_index(np.argmax(np.abs(n)), n.shape)
+    return {"l2": float(np.sqrt(np.mean(n**2))), "max_abs_N": float(np.abs(n).max()),
+            "spread_N": float((n.max(axis=1) - n.min(axis=1)).max()),
+            "worst_N": {"u": float(c.grid.s[i]), "alpha": float(c.grid.alpha[j]), "N": float(n[i, j])}}
+
+
+def identities_section(kernels) -> list[dict]:
+    """Kernels of the report that are the same function as another kernel after normalisation: the catalogue's
+    identities (:func:`kernelsym.catalogue.identities`) that involve a report kernel, and any user kernel
+    proportional to a catalogue or another report kernel. ``[{"kernel", "name", "same_as", "same_as_name",
+    "factor"}]`` with w_kernel = factor w_same_as."""
+    from kernelsym import catalogue
+
+    ids = {k.id for k in kernels}
+    names = {k.id: k.name for k in (*catalogue.CATALOGUE, *kernels)}
+    out = [(a, b, c) for a, b, c in catalogue.identities() if a in ids or b in ids]
+    users = [k for k in kernels if source_of(k) == "user"]
+    for u in users:
+        for other in [*catalogue.CATALOGUE, *(k for k in kernels if k is not u and k not in catalogue.CATALOGUE)]:
+            c = catalogue.proportional(u, other)
+            if c is not None and (other.id, u.id, 1 / c) not in [(a, b, x) for a, b, x in out]:
+                out.append((u.id, other.id, c))
+    return [{"kernel": a, "name": names[a], "same_as": b, "same_as_name": names[b], "factor": str(c)}
+            for a, b, c in out]
 
 
 def rankings(entries: list[dict]) -> dict:
@@ -131,7 +166,7 @@ PROBES = (0.5, 2.0)  # the same run at half and at twice the time step (same end
 
 
 def shock_task(task: tuple) -> object:
-    """Run one shock tube (``task`` = (kernel, particles)); a picklable, module-level function for a worker.
+    """Run one shock tube (``task`` = (kernel, particles[, placement])); a picklable, module-level function.
 
     Returns ``(result, probes)``: the :class:`sph.run.ShockTubeResult` at the scene's time step, and the
     status of the same run at each time-step factor in :data:`PROBES` -- whether a kernel's run is stable
@@ -140,18 +175,18 @@ def shock_task(task: tuple) -> object:
     """
     from sph.run import run_shocktube
 
-    kernel, particles = task
+    kernel, particles, placement = (tuple(task) + ("cell",))[:3]
     try:
-        result = run_shocktube(kernel, particles=particles, threads=1)
+        result = run_shocktube(kernel, particles=particles, threads=1, placement=placement)
     except Exception as exc:  # one kernel's failure is that kernel's result
         return exc
     dt = result.summary["dt"]
     probes = []
     for factor in PROBES:
         try:
-            s = run_shocktube(kernel, particles=particles, dt=dt * factor, threads=1).summary
+            s = run_shocktube(kernel, particles=particles, dt=dt * factor, threads=1, placement=placement).summary
             probes.append({"dt_factor": factor, "dt": s["dt"], "courant": s["courant"], "steps": s["steps"],
-                           "status": s["status"], "failure": s["failure"]})
+                           "status": s["status"], "failure": s["failure"], "evidence": s["evidence"]})
         except Exception as exc:
             probes.append({"dt_factor": factor, "status": "failed", "failure": None, "message": str(exc)})
     return result, probes
@@ -197,7 +232,8 @@ def run_entry(kernel, result, probes=()) -> dict:
     summary.pop("timing", None)  # wall-clock times go to the report's "timing" only (not deterministic)
     entry = {"kernel": kernel.id, "name": kernel.name, "status": summary["status"], "failure": summary["failure"],
              "errors": summary["errors"], "shock_position": summary["shock_position"], "relative_L1": None,
-             "near_shock": None, "probes": list(probes), "summary": summary}
+             "near_shock": None, "probes": list(probes), "evidence": summary.get("evidence"),
+             "regions": summary.get("regions"), "scene_criteria": summary.get("scene_criteria"), "summary": summary}
     if summary["status"] != "ok":
         return entry
     _, sol, _ = exact_solution(summary["particles"])
@@ -220,19 +256,40 @@ def failed_run(kernel, message: str) -> dict:
     """A run that raised instead of finishing (distinct from ``unstable``, which is a result)."""
     return {"kernel": kernel.id, "name": kernel.name, "status": "failed", "failure": None, "message": message,
             "errors": None, "shock_position": None, "relative_L1": None, "near_shock": None, "probes": [],
-            "summary": None}
+            "evidence": None, "regions": None, "scene_criteria": None, "summary": None}
 
 
-def shocktube_section(runs: list[dict], particles: int) -> dict:
-    """The shock-tube part: the scene's parameters, the exact waves and the runs."""
+#: the particle layout of the paper's set-up (Liu & Liu's code; sph.scenes.shocktube)
+PAPER_PLACEMENT = "liu"
+PLACEMENT_KERNEL = "b-spline"
+
+
+def placement_section(particles: int) -> dict:
+    """The B-spline's run in both layouts, cell-centred and the paper's (``liu``): the errors it changes."""
+    from sph.run import run_shocktube
+
+    runs = {}
+    for placement in ("cell", PAPER_PLACEMENT):
+        s = run_shocktube(PLACEMENT_KERNEL, particles=particles, threads=1, placement=placement).to_json()
+        d = s["errors"]["density"]
+        runs[placement] = {"status": s["status"], "density_L1": d["L1"], "density_L1_volume": d["L1_volume"],
+                           "pressure_L1": s["errors"]["pressure"]["L1"], "shock_position": s["shock_position"]}
+    return {"kernel": PLACEMENT_KERNEL, "paper": PAPER_PLACEMENT, "runs": runs}
+
+
+def shocktube_section(runs: list[dict], particles: int, placement: str = "cell", placements: dict | None = None) -> dict:
+    """The shock-tube part: the scene's parameters, the exact waves, the runs, the criteria at the scene's alpha
+    (``scene_criteria[kernel id]``: ``{"left"|"right": {"alpha", "M", "N", "N_u"}}``) and the layouts compared."""
     params, _, t_end = exact_solution(particles)
     keep = ("particles", "x_min", "x_max", "gamma", "rho_left", "e_left", "rho_right", "e_right", "mass", "h", "dt",
             "t_end", "placement", "boundary")
     first = next((r["summary"] for r in runs if r["summary"] is not None), None)
     run_params = {k: first[k] for k in ("steps", "visc_alpha", "visc_beta", "window", "backend", "threads")} \
         if first else {}
-    return {"params": {**{k: params[k] for k in keep}, **run_params}, "exact": exact_section(particles, t_end),
-            "runs": runs}
+    return {"params": {**{k: params[k] for k in keep}, **run_params, "placement": placement},
+            "exact": exact_section(particles, t_end), "runs": runs,
+            "scene_criteria": {r["kernel"]: r["scene_criteria"] for r in runs if r.get("scene_criteria")},
+            "placements": placements}
 
 
 def conventions(entries: list[dict], grid: dict | None, shocktube: dict | None, figure_notes: dict) -> list[dict]:
@@ -263,16 +320,41 @@ def conventions(entries: list[dict], grid: dict | None, shocktube: dict | None, 
         "sigma_3 are derived for the same shape and reported, not used.")})
     for topic, text in figure_notes.items():
         out.append({"topic": topic, "text": text})
+    out.append({"topic": "N convention", "text": (
+        "N here is the paper's sum of Eq. 10 divided by alpha = h/d (the same target 0; it makes N = alpha dM/(du/d) "
+        "and keeps its size independent of the number of neighbours). The paper's Eq. 10 as printed has no 1/alpha: "
+        "N_Eq10 = alpha N. Every claim that reads l2 or N is decided under both conventions; a claim whose verdict "
+        "changes with the convention is marked (convention-dependent) with both verdicts.")})
     if shocktube is not None:
         p = shocktube["params"]
+        layout = {"cell": "every particle at the centre of its cell, so that the interface is at x = 0",
+                  "edge": "the left column ending at x = 0",
+                  "liu": ("the paper's set-up (Liu & Liu's code): left at -0.6 + i d_L, i = 0..319, right at i d_R, "
+                          "i = 1..80")}.get(p["placement"], p["placement"])
         out.append({"topic": "shock tube", "text": (
             f"{p['particles']} particles (4/5 on [{p['x_min']:g}, 0], 1/5 on [0, {p['x_max']:g}]), equal masses "
             f"{p['mass']:g}, h = {p['h']:g} fixed, dt = {p['dt']:g}, {p.get('steps', '?')} steps to t = "
-            f"{p['t_end']:g}; gamma = {p['gamma']:g}. Particle placement '{p['placement']}' and boundary "
-            f"'{p['boundary']}' (sph.scenes.shocktube: cell centres so the interface is at x = 0; fixed ghost layers continue "
-            "the initial lattice beyond each end); kick-drift-kick leapfrog (sph.solver.integrate); Monaghan's artificial "
+            f"{p['t_end']:g}; gamma = {p['gamma']:g}. Particle placement '{p['placement']}' ({layout}) and boundary "
+            f"'{p['boundary']}' (fixed ghost layers continue the initial lattice beyond each end); kick-drift-kick "
+            "leapfrog (sph.solver.integrate); Monaghan's artificial "
             f"viscosity with a = {p.get('visc_alpha', '?')}, b = {p.get('visc_beta', '?')}; error norms over "
             f"{p.get('window', '?')} against the exact Riemann solution; runs single-threaded (deterministic).")})
+        out.append({"topic": "error norms", "text": (
+            "L1 is the particle mean of |f - f_exact| over the window; L1 (volume) weights each particle by its "
+            "volume m/rho, a quadrature of the integral of |f - f_exact| over the window divided by its length. The "
+            "density L1 by region splits the particle-mean L1 at the exact waves: the undisturbed left state, the "
+            "rarefaction fan (head to tail), the plateau and contact, the shock (|x - x_s| <= 3h) and the undisturbed "
+            "right state; the shares add up to L1.")})
+        out.append({"topic": "criteria at the scene", "text": (
+            "The shock tube does not run at the criteria grid's alpha in [0.8, 1.5]: with h = 0.015 fixed, "
+            "alpha = h/d = 8 on the left and 2 on the right. There M(0, alpha) is the density a particle of the "
+            "undisturbed lattice gets from Eq. 13 relative to the exact one, and N the largest |N(u/d, alpha)| over u/d "
+            "(Section on the shock tube, table of the criteria at the scene).")})
+        out.append({"topic": "instability", "text": (
+            "A run is unstable when the solver stops it (a non-finite value, rho <= 0, e <= 0 or a particle past the "
+            "fixed ghosts). Evidence that does not hang on the time step is measured in every run: the rms velocity "
+            "where the exact gas is still at rest (x < x_head - 3h and x > x_s + 3h), the relative change of the total "
+            "energy (the ghosts' heat counted) and the error of each undisturbed state's density.")})
     return out
 
 
@@ -291,14 +373,57 @@ def versions() -> dict:
     return out
 
 
+def _commit() -> str | None:
+    """The git commit of the source tree when kernelsym runs from a checkout (with ``+dirty`` for local changes)."""
+    import shutil
+    import subprocess
+    from pathlib import Path
+
+    import kernelsym
+
+    root = Path(kernelsym.__file__).resolve().parent.parent
+    if not (root / ".git").exists() or shutil.which("git") is None:
+        return None
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
+                              timeout=10, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10, check=True).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return head + ("+dirty" if dirty else "") if head else None
+
+
+def provenance(command: str | None = None) -> dict:
+    """``{"version", "command", "commit"}``: the kernelsym version, the command line, the git commit (or None).
+
+    No clock time, so the same input gives the same bytes; ``date`` (UTC, ISO 8601) is added only when the
+    environment sets SOURCE_DATE_EPOCH (the reproducible-builds convention).
+    """
+    import os
+
+    import kernelsym
+
+    out = {"version": kernelsym.__version__, "command": command or "kernelsym report", "commit": _commit()}
+    epoch = os.environ.get("SOURCE_DATE_EPOCH")
+    if epoch and epoch.strip().isdigit():
+        import datetime
+
+        out["date"] = datetime.datetime.fromtimestamp(int(epoch), datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    return out
+
+
 def assemble(entries: list[dict], grid: dict | None, shocktube: dict | None, figures: dict, failures: list[dict],
-             conventions: list[dict]) -> dict:
+             conventions: list[dict], provenance: dict | None = None, identities: list | None = None) -> dict:
     """The whole report as data, before its ``claims`` are evaluated from it (:mod:`kernelsym.report.claims`)."""
     return {
         "format": FORMAT,
         "title": "SPH kernels against the criteria of the paper",
         "paper": "On criteria for smoothed particle hydrodynamics kernels in stable field",
+        "citation": ("On criteria for smoothed particle hydrodynamics kernels in stable field (the source paper; "
+                     "its Table 1, Eqs. 1-15 and Figs. 2-7 are the ones referred to as the paper's)"),
         "kernels": entries, "grid": grid, "rankings": rankings(entries),
         "shocktube": shocktube, "figures": figures, "failures": failures,
-        "conventions": conventions, "versions": versions(),
+        "conventions": conventions, "versions": versions(), "provenance": provenance or {},
+        "identities": identities or [],
     }

@@ -126,6 +126,25 @@ def num(x, digits: int = DIGITS) -> str:
     return rf"{mantissa} \times 10^{{{int(exponent)}}}"
 
 
+def sci(x, digits: int = 3) -> str:
+    """A float in math mode (no ``$``), always ``a.bc \\times 10^{b}`` (``digits`` significant): one format for a
+    table column whose values span decades (errors, l1, l2), so that 8.52e-5 and 1.93e-3 read alike."""
+    if x is None or isinstance(x, bool) or math.isnan(float(x)) or math.isinf(float(x)) or float(x) == 0:
+        return num(x)
+    mantissa, exponent = f"{float(x):.{digits - 1}e}".split("e")
+    return rf"{mantissa} \times 10^{{{int(exponent)}}}"
+
+
+def s(x, digits: int = 3) -> str:
+    """:func:`sci` wrapped in ``$...$``."""
+    return f"${sci(x, digits)}$"
+
+
+def fixed(x, decimals: int = 4) -> str:
+    """A position or a value near 1 with a fixed number of decimals, in ``$...$`` (``--`` for None)."""
+    return r"$\text{--}$" if x is None else f"${float(x):.{decimals}f}$"
+
+
 def m(x, digits: int = DIGITS) -> str:
     """:func:`num` wrapped in ``$...$``."""
     return f"${num(x, digits)}$"

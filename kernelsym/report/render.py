@@ -15,8 +15,8 @@ from importlib import resources
 
 from kernelsym.report import tables as T
 from kernelsym.report.companions import latex as companions_latex
-from kernelsym.report.latex import VERDICT_COLOUR, escape, num, prose
 from kernelsym.report.designed import latex as designed_latex
+from kernelsym.report.latex import VERDICT_COLOUR, escape, expr, num, prose
 from kernelsym.report.stability import latex as stability_latex
 
 __all__ = ["blocks", "escape", "fill", "num", "prose", "render", "template"]
@@ -67,23 +67,67 @@ def _claims_detail(data: dict) -> str:
     out = []
     for i, c in enumerate(data["claims"], start=1):
         out.append(rf"\claim{{{i}}}{{{prose(c['claim'])}}}{{{VERDICT_COLOUR[c['verdict']]}}}{{{c['verdict']}}}"
-                   rf"{{{escape(c['where'])}}}{{{escape(c['id'])}}}")
+                   rf"{{the paper's {escape(c['where'])}}}{{{escape(c['id'])}}}")
         out.append(rf"\claimpart{{Computed}}{{{prose(c['test'])}}}")
         out.append(rf"\claimpart{{Result}}{{{prose(c['result'])}}}")
         if c["note"]:
             out.append(rf"\claimpart{{Note}}{{{prose(c['note'])}}}")
+        conv = c.get("convention") or {}
+        if conv.get("dependent"):
+            text = (f"the verdict depends on the N convention: under the paper's Eq. 10 N (alpha times ours) it is "
+                    f"'{conv['verdict_eq10']}'" + (f"; there: {conv['result_eq10']}" if conv.get("result_eq10") else ""))
+            out.append(rf"\claimpart{{Convention}}{{\textcolor{{partly}}{{{prose(text)}}}}}")
+        elif conv.get("result_eq10"):
+            out.append(rf"\claimpart{{Convention}}{{{prose('the same verdict under the paper Eq. 10 N: ' + conv['result_eq10'])}}}")
     return "\n".join(out) + "\n"
 
 
-CAPTIONS = {
-    "fig2": r"Influence of the estimated particle position on $M$ (paper's Fig.~2).",
-    "fig3": r"Influence of the estimated particle position on $N$ (paper's Fig.~3).",
-    "fig4": r"Influence of the smoothing length on $M$ (paper's Fig.~4).",
-    "fig5": r"Influence of the smoothing length on $N$ (paper's Fig.~5).",
-    "fig6": r"The deviations $l_1$ and $l_2$, Eqs.~(11)--(12) (paper's Fig.~6).",
-    "fig7": r"Shock tube at $t = 0.15$: density, pressure, velocity and internal energy against the exact "
-            r"solution (paper's Fig.~7).",
-}
+def _provenance(data: dict) -> str:
+    """Title-page provenance: the paper by title, the kernelsym version, the commit, the exact command line."""
+    p = data.get("provenance") or {}
+    lines = [rf"\noindent Source paper: \emph{{{escape(data['paper'])}}}."]
+    what = [rf"kernelsym {escape(p.get('version', '?'))}"]
+    if p.get("commit"):
+        what.append(rf"commit \texttt{{{escape(p['commit'])}}}")
+    if p.get("date"):
+        what.append(escape(p["date"]))
+    lines.append(r"\\ Made by " + ", ".join(what) + r" with")
+    lines.append(r"\\ {\small\texttt{" + escape(p.get("command", "kernelsym report")) + "}}")
+    return "\\begin{center}\\begin{minipage}{0.9\\linewidth}\\raggedright\n" + "\n".join(lines) + \
+        "\n\\end{minipage}\\end{center}\n"
+
+
+def _identities(data: dict) -> str:
+    items = data.get("identities") or []
+    if not items:
+        return ""
+    words = [rf"{escape(i['name'])} is exactly {escape(i['same_as_name'])} times ${expr(i['factor'])}$" for i in items]
+    return (r"\noindent\textbf{Identities.} After normalisation these kernels are the same function: "
+            + "; ".join(words) + r" (the constant is absorbed by $\sigma_d$ in every dimension, so their criteria, "
+            r"$l_1$, $l_2$ and shock tubes coincide).\par" + "\n")
+
+
+def _captions() -> dict:
+    from kernelsym.figures import DEFAULT_ALPHA, DEFAULT_U
+
+    a, (u4, u5) = f"{DEFAULT_ALPHA:g}", (f"{x:g}" for x in DEFAULT_U)
+    log = r" Lower panel: the same on a logarithmic axis, {} (exact values, below $10^{{-15}}$, are drawn at the floor)."
+    return {
+        "fig2": rf"$M$ against the estimated point's position $u/d$ at $\alpha = h/d = {a}$ (the paper's Fig.~2)."
+                + log.format(r"$|M - 1|$"),
+        "fig3": rf"$N$ against $u/d$ at $\alpha = {a}$ (the paper's Fig.~3)." + log.format(r"$|N|$"),
+        "fig4": rf"$M$ against the smoothing length $\alpha = h/d$ at $u/d = {u4}$ (the paper's Fig.~4)."
+                + log.format(r"$|M - 1|$"),
+        "fig5": rf"$N$ against $\alpha$ at $u/d = {u5}$ (the paper's Fig.~5)." + log.format(r"$|N|$"),
+        "fig6": r"The deviations $l_1$ and $l_2$, Eqs.~(11)--(12), over $u/d \in [0, 0.5]$, $\alpha \in [0.8, 1.5]$ "
+                r"(the paper's Fig.~6).",
+        "fig7": r"Shock tube at $t = 0.15$: density, pressure, velocity and internal energy against the exact "
+                r"solution (the paper's Fig.~7), each with the residual SPH $-$ exact below it. Quadric 2's particles "
+                r"(when drawn) are small grey dots behind the others.",
+    }
+
+
+CAPTIONS = _captions()
 
 
 def _left_out(data: dict) -> str:
@@ -106,7 +150,7 @@ def _figure(name: str, path: str, names: dict, extra: str = "") -> str:
     if name.startswith("map-") and name[4:] in names:
         caption = (rf"$M - 1$ and $N$ of {escape(names[name[4:]])} over the $(u/d, \alpha)$ grid; the star marks the "
                    "worst point.")
-    height = "0.6" if name == "fig7" else "0.42"  # Fig. 7 (four panels) has a page of its own
+    height = "0.8" if name == "fig7" else "0.4"  # Fig. 7 (eight panels) has a page of its own; two others per page
     return (f"\\begin{{figure}}[htbp]\n\\centering\n\\includegraphics[width=\\linewidth,height={height}\\textheight,"
             f"keepaspectratio]{{{path}}}\n\\caption{{{caption}}}\\label{{fig:{escape(name)}}}\n\\end{{figure}}\n")
 
@@ -122,8 +166,8 @@ def _figures(data: dict, fig7: bool) -> str:
     if fig7 and data["shocktube"] is None:
         return ""
     if fig7 and not any(r["status"] == "ok" for r in data["shocktube"]["runs"]):
-        return r"\noindent\textit{Fig.~7: no run reached the end time (Table~\ref{tab:runs}).}\par" + "\n"
-    what = "Fig.~7" if fig7 else "Figs.~2--6"
+        return r"\noindent\textit{The paper's Fig.~7: no run reached the end time (Table~\ref{tab:runs}).}\par" + "\n"
+    what = "the paper's Fig.~7" if fig7 else "the paper's Figs.~2--6"
     return (rf"\noindent\textit{{{what}: not produced (Section~\ref{{sec:failures}} says why).}}\par" + "\n")
 
 
@@ -144,6 +188,7 @@ def blocks(data: dict) -> dict[str, str]:
     """Every ``%%NAME%%`` block of the template, built from ``data``."""
     return {
         "TITLE": escape(data["title"]), "PAPER": escape(data["paper"]), "SUMMARY": _summary(data),
+        "PROVENANCE": _provenance(data), "IDENTITIES": _identities(data),
         "CLAIMS_TABLE": T.claims_table(data), "CLAIMS_DETAIL": _claims_detail(data), "TABLE1": T.table1(data),
         "NORMALISATION": T.normalisation(data), "MOMENTS": T.moments(data), "PROPERTIES": T.properties(data),
         "COMPANIONS": companions_latex(data),

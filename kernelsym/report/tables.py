@@ -8,7 +8,7 @@ per kernel, claim or run); a kernel whose section failed keeps its row, with the
 
 from __future__ import annotations
 
-from kernelsym.report.latex import VERDICT_COLOUR, escape, expr, m, num, prose, value
+from kernelsym.report.latex import VERDICT_COLOUR, escape, expr, fixed, m, num, prose, s, value
 
 
 def _label(e: dict) -> str:
@@ -85,17 +85,19 @@ def _per_kernel(data: dict, spec: str, header: list[str], cells, caption: str, g
 
 def claims_table(data: dict) -> str:
     rows = [[str(i), prose(c["claim"]), escape(c["where"]),
-             rf"\textcolor{{{VERDICT_COLOUR[c['verdict']]}}}{{\textbf{{{c['verdict']}}}}}"]
+             rf"\textcolor{{{VERDICT_COLOUR[c['verdict']]}}}{{\textbf{{{c['verdict']}}}}}"
+             + ("*" if (c.get("convention") or {}).get("dependent") else "")]
             for i, c in enumerate(data["claims"], start=1)]
-    return _longtable(r"@{}r L{9.9cm} L{3.0cm} L{2.7cm}@{}", ["", "Claim (paper)", "Where", "Verdict"], rows,
-                      "The paper's claims and the verdicts of this computation (details below).")
+    return _longtable(r"@{}r L{9.9cm} L{3.0cm} L{2.7cm}@{}", ["", "Claim (paper)", "In the paper", "Verdict"], rows,
+                      "The paper's claims and the verdicts of this computation (details below; * the verdict "
+                      r"changes under the paper's own convention for $N$, Eq.~10 as printed).")
 
 
 def table1(data: dict) -> str:
     return _per_kernel(data, r"@{}r L{2.4cm} L{8.0cm} L{3.4cm} l@{}",
                        ["No.", "Name", r"$W(q)$, $q = r/h$ ($h = 1$)", r"$\mathrm{d}W/\mathrm{d}q(0^+)$", "Crit.~2"],
                        lambda e, a: [_cases(a), value(a["dwdq_at_0"], newline=True), _yes(a["criterion2"])],
-                       "Table 1 of the paper regenerated: the kernels and criterion 2, Eq.~(8).", gap="0.3ex")
+                       "The paper's Table 1 regenerated: the kernels and criterion 2, Eq.~(8).", gap="0.3ex")
 
 
 def _sigma(s: dict) -> str:
@@ -160,22 +162,29 @@ def _at(u, alpha) -> str:
 def criteria(data: dict) -> str:
     by_id = {e["id"]: e for e in data["kernels"]}
     ranks2 = {r["kernel"]: r["rank"] for r in data["rankings"]["l2"]}
+    done = [e for e in data["kernels"] if e["criteria"] and "eq10" in e["criteria"]]
+    order = sorted(range(len(done)), key=lambda i: (done[i]["criteria"]["eq10"]["l2"], i))
+    eq10_ranks = {done[i]["id"]: r for r, i in enumerate(order, start=1)}
     rows = []
     for r in data["rankings"]["l1"]:
         e = by_id[r["kernel"]]
         c = e["criteria"]
         wm, wn = c["worst_M"], c["worst_N"]
-        rows.append([str(r["rank"]), _label(e), _name(e) + ("*" if c["normalised_for_criteria"] else ""), m(c["l1"]),
-                     f"{m(c['l2'])} ({ranks2[e['id']]})", f"{m(wm['M'] - 1.0)} at {_at(wm['u'], wm['alpha'])}",
-                     f"{m(wn['N'])} at {_at(wn['u'], wn['alpha'])}"])
+        eq10 = c.get("eq10") or {}
+        rows.append([str(r["rank"]), _label(e), _name(e) + ("*" if c["normalised_for_criteria"] else ""), s(c["l1"]),
+                     f"{s(c['l2'])} ({ranks2[e['id']]})", s(eq10.get("l2")) + (f" ({eq10_ranks[e['id']]})"
+                                                                              if e["id"] in eq10_ranks else ""),
+                     f"{s(wm['M'] - 1.0)} at {_at(wm['u'], wm['alpha'])}",
+                     f"{s(wn['N'])} at {_at(wn['u'], wn['alpha'])}"])
     failed = [e for e in data["kernels"] if e["criteria"] is None]
-    rows += [["--", _label(e), _name(e), _failed_cell(_failure(e, "criteria", "analysis") or "not computed", 4)]
+    rows += [["--", _label(e), _name(e), _failed_cell(_failure(e, "criteria", "analysis") or "not computed", 5)]
              for e in failed]
-    out = _longtable(r"@{}r r L{2.3cm} l l l l@{}",
-                     ["Rank", "No.", "Name", "$l_1$", "$l_2$ (rank)", r"worst $M - 1$ at $(u/d, \alpha)$",
+    out = _longtable(r"@{}r r L{2.1cm} l l l l l@{}",
+                     ["Rank", "No.", "Name", "$l_1$", "$l_2$ (rank)", r"$l_2$, Eq.~10 $N$", r"worst $M - 1$ at $(u/d, \alpha)$",
                       r"worst $N$ at $(u/d, \alpha)$"], rows,
-                     r"Criteria 1 and 3: $l_1$, $l_2$ (Eqs.~11--12) and the worst $M - 1$ and $N$ on the grid.",
-                     colsep="4pt")
+                     r"Criteria 1 and 3: $l_1$, $l_2$ (Eqs.~11--12) and the worst $M - 1$ and $N$ on the grid; "
+                     r"$l_2$ also with the paper's $N$ of Eq.~10 as printed ($\alpha$ times ours), with its rank.",
+                     colsep="3pt")
     if any(e["criteria"] and e["criteria"]["normalised_for_criteria"] for e in data["kernels"]):
         out += r"\noindent * normalised for the criteria with its exact $\sigma_1$.\par" + "\n"
     return out
@@ -204,37 +213,123 @@ def _probes(r: dict) -> str:
     return ", ".join(words) or "--"
 
 
+def _pct(x) -> str:
+    return r"$\text{--}$" if x is None else rf"${100 * x:+.2f}\,\%$"
+
+
+def _evidence_table(runs: list[dict]) -> str:
+    """Per run: the dt-independent evidence (velocity rms at rest, energy change, undisturbed states)."""
+    rows = []
+    for r in runs:
+        ev = r.get("evidence")
+        if not ev:
+            rows.append([escape(r["name"]), r"\multicolumn{4}{l}{no evidence: the run did not produce finite fields}"])
+            continue
+        und = ev["undisturbed"]
+        rows.append([escape(r["name"]), s(ev["velocity_rms_at_rest"]), s(ev["energy_error"]),
+                     _pct(und["left"]["density_error"]), _pct(und["right"]["density_error"])])
+    return _longtable(r"@{}L{2.6cm} l l l l@{}", ["Kernel", r"$v_\mathrm{rms}$ at rest", r"$\Delta E / E$",
+                                                 r"$\rho$ left state", r"$\rho$ right state"], rows,
+                      r"Evidence that does not depend on the time step, at the end of each run: the rms velocity "
+                      r"where the exact gas is still at rest ($x < x_\mathrm{head} - 3h$, $x > x_s + 3h$), the relative "
+                      r"change of the total energy, and the error of the mean density of each undisturbed state."
+                      r"\label{tab:evidence}")
+
+
+def _scene_table(st: dict) -> str:
+    """M(0, alpha) and the worst N at the scene's own alpha of each side, beside the measured undisturbed density."""
+    rows = []
+    for r in st["runs"]:
+        sc = (st.get("scene_criteria") or {}).get(r["kernel"])
+        if not sc:
+            continue
+        und = (r.get("evidence") or {}).get("undisturbed") or {}
+        cells = []
+        for side in ("left", "right"):
+            c = sc[side]
+            cells += [rf"${num(c['M'], 7)}$", s(c["N"]), _pct((und.get(side) or {}).get("density_error"))]
+        rows.append([escape(r["name"]), *cells])
+    if not rows:
+        return ""
+    alphas = next(iter(st["scene_criteria"].values()))
+    head = ["Kernel"] + [x.format(alphas[side]["alpha"]) for side in ("left", "right") for x in
+                         (r"$M(0, {:g})$", r"worst $N$", r"$\rho$ measured")]
+    return _longtable(r"@{}L{2.6cm} l l l l l l@{}", head, rows,
+                      r"Criteria 1 and 3 at the scene's own $\alpha = h/d$ (left: " + f"{alphas['left']['alpha']:g}"
+                      r", right: " + f"{alphas['right']['alpha']:g}" + r"), not the grid's $[0.8, 1.5]$: $M(0, \alpha)$ "
+                      r"is the density a particle of the undisturbed lattice gets from Eq.~13 relative to the true one; "
+                      r"beside it the measured error of that undisturbed state.\label{tab:scene}", colsep="4pt")
+
+
+def _regions_table(runs: list[dict]) -> str:
+    rows, names = [], None
+    for r in runs:
+        reg = (r.get("regions") or {}).get("density")
+        if not reg:
+            continue
+        names = names or list(reg)
+        rows.append([escape(r["name"]), *(s(reg[n]["L1"]) for n in names),
+                     s(r["errors"]["density"]["L1"])])
+    if not rows:
+        return ""
+    head = ["Kernel", *(escape(n.replace("_", " ")) for n in names), "total"]
+    return _longtable(r"@{}L{2.6cm} " + "l " * (len(names) + 1) + "@{}", head, rows,
+                      r"Density $L_1$ by region of the exact solution (shares of the particle-mean $L_1$; they add up "
+                      r"to the total): the undisturbed left state, the rarefaction fan, the plateau and contact, the "
+                      r"shock ($|x - x_s| \le 3h$) and the undisturbed right state.", colsep="4pt")
+
+
+def _placements_table(st: dict) -> str:
+    pl = st.get("placements")
+    if not pl:
+        return ""
+    label = {"cell": "cell centres (this report's default)", "edge": "left column ending at $x = 0$",
+             "liu": "the paper's (Liu \\& Liu's code)"}
+    rows = [[escape(k) + r"\newline{\footnotesize " + label.get(k, "") + "}", s(v["density_L1"]),
+             s(v["density_L1_volume"]), s(v["pressure_L1"]), fixed(v["shock_position"])] for k, v in pl["runs"].items()]
+    return _longtable(r"@{}L{4.6cm} l l l l@{}", ["Placement", r"$\rho$ $L_1$", r"$\rho$ $L_1$ (volume)",
+                                                 r"$p$ $L_1$", "Shock at"], rows,
+                      rf"The {escape(pl['kernel'])} kernel in two particle layouts. The paper's set-up is that of "
+                      r"Liu \& Liu's shock-tube code: left particles at $-0.6 + i\,d_L$, $i = 0..319$, right ones at "
+                      r"$i\,d_R$, $i = 1..80$ (\texttt{-{}-placement liu}); cell centres put every particle in the "
+                      r"middle of its cell $m/\rho$, so that the interface is at $x = 0$.")
+
+
 def shocktube(data: dict) -> str:
     st = data["shocktube"]
     if st is None:
         return r"\noindent\textit{No shock-tube runs were requested.}\par" + "\n"
     p, x = st["params"], st["exact"]
     intro = (rf"\noindent {p['particles']} particles, $h = {num(p['h'])}$, $\Delta t = {num(p['dt'])}$, "
-             rf"{p.get('steps', '--')} steps to $t = {num(p['t_end'])}$, $\gamma = {num(p['gamma'])}$. Exact solution "
+             rf"{p.get('steps', '--')} steps to $t = {num(p['t_end'])}$, $\gamma = {num(p['gamma'])}$, particle "
+             rf"placement \texttt{{{escape(p['placement'])}}}. Exact solution "
              rf"(Riemann): $p^* = {num(x['p_star'])}$, $u^* = {num(x['u_star'])}$, rarefaction from "
              rf"$x = {num(x['rarefaction_head'])}$ to ${num(x['rarefaction_tail'])}$, contact at "
              rf"${num(x['contact'])}$, shock at $x = {num(x['shock'])}$.\par" + "\n")
     runs = st["runs"]
     status = _longtable(r"@{}L{2.6cm} L{7.4cm} L{3.0cm} l@{}", ["Kernel", "Status", r"at $\Delta t/2$, $2\Delta t$",
                                                                "Shock at"],
-                        [[escape(r["name"]), _status(r), _probes(r), m(r["shock_position"])] for r in runs],
+                        [[escape(r["name"]), _status(r), _probes(r), fixed(r["shock_position"])] for r in runs],
                         r"Shock-tube runs: status, the same run at half and twice the time step (same end time), "
                         r"and the measured shock position.\label{tab:runs}")
     rows = []
     for r in runs:
         if r["status"] != "ok":
-            rows.append([escape(r["name"]), r"\multicolumn{5}{l}{no error norms: the run did not finish}"])
+            rows.append([escape(r["name"]), r"\multicolumn{6}{l}{no error norms: the run did not finish}"])
             continue
         for i, f in enumerate(("density", "pressure", "velocity", "energy")):
             err = r["errors"][f]
             rel = (r["relative_L1"] or {}).get(f)
-            rows.append([escape(r["name"]) if i == 0 else "", f, m(err["L1"]), m(err["L2"]), m(err["Linf"]),
-                         "--" if rel is None else rf"${num(100 * rel, 3)}\,\%$"])
+            rows.append([escape(r["name"]) if i == 0 else "", f, s(err["L1"]), s(err.get("L1_volume")), s(err["L2"]),
+                         s(err["Linf"]), "--" if rel is None else rf"${100 * rel:.2f}\,\%$"])
     window = p.get("window", [-0.4, 0.4])
-    errors = _longtable(r"@{}L{2.6cm} l l l l l@{}", ["Kernel", "Field", "$L_1$", "$L_2$", r"$L_\infty$",
-                                                    r"$L_1/\overline{|f|}$"], rows,
-                        rf"Errors against the exact solution over $[{num(window[0])}, {num(window[1])}]$.")
-    return intro + status + errors
+    errors = _longtable(r"@{}L{2.6cm} l l l l l l@{}", ["Kernel", "Field", "$L_1$", r"$L_1$ (volume)", "$L_2$",
+                                                      r"$L_\infty$", r"$L_1/\overline{|f|}$"], rows,
+                        rf"Errors against the exact solution over $[{num(window[0])}, {num(window[1])}]$: $L_1$ is the "
+                        r"particle mean, $L_1$ (volume) the mean weighted by the particle volumes $m/\rho$.",
+                        colsep="4pt")
+    return intro + status + _evidence_table(runs) + _scene_table(st) + errors + _regions_table(runs) + \
+        _placements_table(st)
 
 
 def versions(data: dict) -> str:
