@@ -43,13 +43,14 @@ DESCRIPTIONS = {"fig2": "M against u/d", "fig3": "N against u/d", "fig4": "M aga
                 "fig5": "N against alpha", "fig6": "l1 and l2 bar chart", "map": "M - 1 and N over (u/d, alpha)"}
 
 CONVENTIONS = {
-    "figures (Figs. 2-5)": (
-        f"The paper does not say where it cut the (u/d, alpha) plane. Figs. 2-3 are drawn at alpha = "
+    "figures (the paper's Figs. 2-5)": (
+        f"The paper does not say where it cut the (u/d, alpha) plane. Its Figs. 2-3 are redrawn at alpha = "
         f"{DEFAULT_ALPHA:g} (at alpha = 1 the B-spline, double B-spline, Q-spline and Thrice kernels are exact "
-        "partitions of unity and their lines collapse onto M = 1, N = 0). Fig. 4 is drawn at u/d = 0, where "
-        "|M - 1| is largest (the paper: at u = 0 or d/2); Fig. 5 at u/d = 1/4, where N is largest "
-        "(N(0) = W'(0)/alpha is criterion 2 only, N(1/2) = 0 for every kernel)."),
-    "figures (Fig. 6)": (
+        "partitions of unity and their lines collapse onto M = 1, N = 0). Its Fig. 4 is redrawn at u/d = 0, where "
+        "|M - 1| is largest (the paper: at u = 0 or d/2); its Fig. 5 at u/d = 1/4, where N is largest "
+        "(N(0) = W'(0)/alpha is criterion 2 only, N(1/2) = 0 for every kernel). Each has a lower panel of "
+        "|M - 1| or |N| on a logarithmic axis, where the curves within 0.01 of the target separate."),
+    "figures (the paper's Fig. 6)": (
         "l1 and l2 are drawn on a logarithmic axis (the paper's axis is not stated): across the ten Table 1 "
         "kernels they span three decades, and a linear axis would hide the best kernels."),
 }
@@ -161,34 +162,50 @@ def _style_indices(kernels) -> list[int]:
 def _new_figure(size):
     from matplotlib.figure import Figure
 
-    return Figure(figsize=size, layout="constrained")
+    from kernelsym.plotstyle import style
+
+    with style():  # the figure's layout and fonts in the document's style (drawn again in _save)
+        return Figure(figsize=size, layout="constrained")
 
 
-_LINES = {  # name: (quantity, x axis, target, title)
-    "fig2": ("M", "s", 1.0, r"Fig. 2: $M$ against $u/d$ at $\alpha = h/d = {:g}$"),
-    "fig3": ("N", "s", 0.0, r"Fig. 3: $N$ against $u/d$ at $\alpha = h/d = {:g}$"),
-    "fig4": ("M", "alpha", 1.0, r"Fig. 4: $M$ against $\alpha$ at $u/d = {:g}$"),
-    "fig5": ("N", "alpha", 0.0, r"Fig. 5: $N$ against $\alpha$ at $u/d = {:g}$"),
+_LINES = {  # name: (quantity, x axis, target, deviation label)
+    "fig2": ("M", "s", 1.0, r"$|M - 1|$"),
+    "fig3": ("N", "s", 0.0, r"$|N|$"),
+    "fig4": ("M", "alpha", 1.0, r"$|M - 1|$"),
+    "fig5": ("N", "alpha", 0.0, r"$|N|$"),
 }
+FLOOR = 1e-16  # |M - 1| or |N| below this (rounding of an exact value) is drawn at the floor of the log panel
 
 
 def _lines(data: FigureData, name: str):
-    quantity, axis, target, title = _LINES[name]
+    """The paper's figure (upper panel) and the deviation from the target on a log axis (lower panel).
+
+    Six of the ten Table 1 curves lie within 0.01 of the target, where the linear panel cannot separate them;
+    the log panel of |M - 1| (|N|) does. No title: the report's caption carries the number and the fixed value.
+    """
+    quantity, axis, target, deviation = _LINES[name]
     x = data.s if axis == "s" else data.alpha
     ys = getattr(data, f"{quantity}_{axis}")
-    fixed = {"fig2": data.alpha_fixed, "fig3": data.alpha_fixed, "fig4": data.u_fixed[0], "fig5": data.u_fixed[1]}
-    fig = _new_figure((8.0, 4.8))
-    ax = fig.add_subplot()
-    ax.axhline(target, color="0.5", lw=0.8, zorder=0)
+    fixed = {"fig2": ("alpha", data.alpha_fixed), "fig3": ("alpha", data.alpha_fixed), "fig4": ("u", data.u_fixed[0]),
+             "fig5": ("u", data.u_fixed[1])}[name]
+    fig = _new_figure((8.0, 5.6))
+    top, low = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
+    top.axhline(target, color="0.5", lw=0.8, zorder=0)
     every = max(1, x.size // 10)
     for label, y, index in zip(data.labels, ys, _style_indices(data.kernels), strict=True):
-        ax.plot(x, y, label=label, markevery=(index % every, every), **_style(index))
-    ax.set_xlim(x[0], x[-1])
-    ax.set_xlabel(r"$u/d$" if axis == "s" else r"$\alpha = h/d$")
-    ax.set_ylabel(f"${quantity}$ (target {target:g})")
-    ax.ticklabel_format(axis="y", useOffset=False)
-    ax.grid(alpha=0.3)
-    ax.set_title(title.format(fixed[name]))
+        style = _style(index)
+        top.plot(x, y, label=label, markevery=(index % every, every), **style)
+        low.plot(x, np.maximum(np.abs(y - target), FLOOR), markevery=(index % every, every), **style)
+    low.set_yscale("log")
+    low.set_ylim(bottom=FLOOR / 2)
+    for ax in (top, low):
+        ax.set_xlim(x[0], x[-1])
+        ax.grid(alpha=0.3)
+    at = rf"\alpha = {fixed[1]:g}" if fixed[0] == "alpha" else rf"u/d = {fixed[1]:g}"
+    low.set_xlabel(r"$u/d$" if axis == "s" else r"$\alpha = h/d$")
+    top.set_ylabel(f"${quantity}$ at ${at}$ (target {target:g})")
+    low.set_ylabel(deviation)
+    top.ticklabel_format(axis="y", useOffset=False)
     fig.legend(loc="outside right upper", fontsize=9, frameon=False)
     return fig
 
@@ -211,36 +228,35 @@ def _bars(data: FigureData):
         ax.set_ylabel(f"${sym}$ (Eq. {eq}" + (", log scale)" if log else ")"))
         ax.grid(axis="y", alpha=0.3, which="both")
         ax.margins(y=0.15)
-    fig.suptitle(rf"Fig. 6: $l_1$ and $l_2$ over $u/d \in [0, 0.5]$, $\alpha \in [0.8, 1.5]$, step {data.step:g}")
-    return fig
+    return fig  # no title: the caption says what and over which grid
 
 
 def _map(result: Criteria, label: str):
     fig = _new_figure((10.0, 4.4))
     axes = fig.subplots(1, 2, sharey=True)
     g = result.grid
-    panels = ((result.M - 1.0, r"$M - 1$", rf"$l_1$ = {result.l1:.3g}", result.worst_M, 1.0),
-              (result.N, r"$N$", rf"$l_2$ = {result.l2:.3g}", result.worst_N, 0.0))
-    for ax, (values, sym, dev, worst, shift) in zip(axes, panels, strict=True):
+    panels = ((result.M - 1.0, r"$M - 1$", result.worst_M), (result.N, r"$N$", result.worst_N))
+    for ax, (values, sym, worst) in zip(axes, panels, strict=True):
         vmax = float(np.max(np.abs(values))) or 1.0
         mesh = ax.pcolormesh(g.s, g.alpha, values.T, cmap="RdBu_r", vmin=-vmax, vmax=vmax, shading="nearest")
         fig.colorbar(mesh, ax=ax, label=sym, format="%.2g")
         ax.plot([worst.u], [worst.alpha], "k*", ms=9, mfc="none", clip_on=False)
         ax.set_xlabel(r"$u/d$")
-        ax.set_title(f"{sym}, {dev}; worst {worst.value - shift:+.2g} (*)", fontsize=10)
+        ax.set_title(sym, fontsize=10)  # values (l1, l2, the worst point) belong in the caption, not the title
     axes[0].set_ylabel(r"$\alpha = h/d$")
-    fig.suptitle(f"{label}: criteria 1 ($M = 1$) and 3 ($N = 0$) over the plane, step {g.step:g}")
     return fig
 
 
 def _save(fig, out_dir: Path, name: str) -> list[Path]:
     """Write ``name``.png (dpi 150) and .pdf without timestamps, each atomically; return the paths."""
     from kernelsym.outfiles import write_atomic
+    from kernelsym.plotstyle import style
 
     paths = []
     for fmt in FORMATS:
         buf = io.BytesIO()
-        fig.savefig(buf, format=fmt, dpi=DPI, metadata=_METADATA[fmt])
+        with style():
+            fig.savefig(buf, format=fmt, dpi=DPI, metadata=_METADATA[fmt])
         path = out_dir / f"{name}.{fmt}"
         write_atomic(path, buf.getvalue())
         paths.append(path)
@@ -253,8 +269,11 @@ def _map_name(kernel: Kernel) -> str:
 
 def map_figure(kernel: Kernel, out_dir, step: float = 0.01, result: Criteria | None = None) -> list[Path]:
     """Draw ``map-<id>``.png/.pdf: M - 1 and N of ``kernel`` over the grid (``result`` if already computed)."""
+    from kernelsym.plotstyle import style
+
     result = criteria(kernel, grid(step)) if result is None else result
-    return _save(_map(result, _label(kernel, result)), Path(out_dir), _map_name(kernel))
+    with style():
+        return _save(_map(result, _label(kernel, result)), Path(out_dir), _map_name(kernel))
 
 
 def paper_figures(kernels, out_dir, alpha_fixed: float = DEFAULT_ALPHA, u_fixed=DEFAULT_U, step: float = 0.01,
@@ -263,12 +282,15 @@ def paper_figures(kernels, out_dir, alpha_fixed: float = DEFAULT_ALPHA, u_fixed=
 
     ``u_fixed``: u/d of Fig. 4 and Fig. 5 (a pair, or one number for both). Returns name -> [png, pdf].
     """
+    from kernelsym.plotstyle import style
+
     data = figure_data(kernels, alpha_fixed, u_fixed, step)
     out_dir = Path(out_dir)
-    files = {name: _save(_lines(data, name), out_dir, name) for name in _LINES}
-    files["fig6"] = _save(_bars(data), out_dir, "fig6")
-    if maps:
-        for kernel, label, result in zip(data.kernels, data.labels, data.results, strict=True):
-            files[_map_name(kernel)] = _save(_map(result, label), out_dir, _map_name(kernel))
+    with style():
+        files = {name: _save(_lines(data, name), out_dir, name) for name in _LINES}
+        files["fig6"] = _save(_bars(data), out_dir, "fig6")
+        if maps:
+            for kernel, label, result in zip(data.kernels, data.labels, data.results, strict=True):
+                files[_map_name(kernel)] = _save(_map(result, label), out_dir, _map_name(kernel))
     return files
 

@@ -358,3 +358,147 @@ def test_template_markers_match_the_blocks(ten):
     assert set(render._MARKER.findall(text)) == set(render.blocks(ten))
     with pytest.raises(ValueError, match="without blocks"):
         render.fill("%%NOPE%%\n", {})
+
+
+# -- issue 10: provenance, manifest, scene criteria, evidence, conventions, claims that flip with their data ------
+
+def test_provenance_is_in_the_json_and_on_the_title_page(tmp_path, monkeypatch):
+    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
+    argv = ["report", "b-spline", "--shocktube", "none", "--no-pdf", "--no-figures", "--quiet", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    data = json.loads((tmp_path / "report.json").read_text())
+    prov = data["provenance"]
+    assert set(prov) == {"version", "command", "commit"} and prov["version"] == "0.1.0"
+    assert prov["command"] == "kernelsym " + " ".join(argv)
+    assert prov["commit"] is None or re.fullmatch(r"[0-9a-f]{40}(\+dirty)?", prov["commit"])
+    tex = (tmp_path / "report.tex").read_text()
+    assert render.escape(prov["command"]) in tex and "kernelsym 0.1.0" in tex
+    assert r"Source paper: \emph{On criteria for smoothed particle hydrodynamics kernels in stable field}" in tex
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "86400")
+    assert D.provenance("x")["date"] == "1970-01-02 00:00 UTC"
+    # conventions come before the claims that rely on them
+    assert tex.index(r"\section{Definitions and conventions}") < tex.index(r"\section{The paper's claims")
+
+
+def test_rerun_into_the_same_folder_removes_the_reports_own_stale_files(tmp_path):
+    (tmp_path / "mine.txt").write_text("not the report's")
+    stale = tmp_path / "figures" / "map-gone.png"
+    stale.parent.mkdir()
+    stale.write_text("old")
+    (tmp_path / "report.pdf").write_text("old pdf")
+    from kernelsym.report import manifest
+
+    (tmp_path / manifest.NAME).write_text(manifest.text(["figures/map-gone.png", "report.pdf", "../outside.txt"]))
+    (tmp_path.parent / "outside.txt").write_text("keep")
+    files = make_report([catalogue.get("b-spline")], [], tmp_path, pdf=False, figures=False, warn=lambda x: None)
+    assert not stale.exists() and not (tmp_path / "report.pdf").exists()
+    assert (tmp_path / "mine.txt").exists() and (tmp_path.parent / "outside.txt").exists()
+    assert sorted(files.data["manifest"]["removed"]) == ["figures/map-gone.png", "report.pdf"]
+    assert manifest.read(tmp_path) == ["report.json", "report.tex"] == files.data["manifest"]["files"]
+
+
+def test_report_json_has_scene_criteria_evidence_and_placements(small):
+    data = json.loads((small[0] / "report.json").read_text())
+    st = data["shocktube"]
+    sc = st["scene_criteria"]["b-spline"]
+    assert set(sc) == {"left", "right"} and {"alpha", "M", "N"} <= set(sc["left"])
+    assert sc["left"]["alpha"] == pytest.approx(8.0) and sc["right"]["alpha"] == pytest.approx(2.0)
+    assert abs(sc["right"]["M"] - 1.0) < 1e-14  # the B-spline is a partition of unity at integer alpha
+    run = st["runs"][0]
+    assert run["evidence"]["velocity_rms_at_rest"] < 2e-3 and run["regions"]["density"]["shock"]["count"] > 0
+    pl = st["placements"]
+    assert pl["paper"] == "liu" and set(pl["runs"]) == {"cell", "liu"}
+    assert pl["runs"]["cell"]["density_L1"] == pytest.approx(9.858e-3, abs=5e-6)
+    assert pl["runs"]["liu"]["density_L1"] == pytest.approx(9.564e-3, abs=5e-6)
+    tex = (small[0] / "report.tex").read_text()
+    assert r"\label{tab:scene}" in tex and r"\label{tab:evidence}" in tex and "Liu \\& Liu" in tex
+
+
+def _evidence(rms, energy, right=0.0):
+    return {"time": 0.15, "velocity_rms_at_rest": rms, "energy_error": energy,
+            "undisturbed": {"left": {"density_error": 0.0}, "right": {"density_error": right}}}
+
+
+def test_quadric2_verdict_rests_on_the_dt_independent_evidence(ten):
+    runs = [_run("q-spline"), _run("quadric-1"), _run("quadric-2", density=0.135), _run("quartic")]
+    for r in runs:
+        r["evidence"] = _evidence(1e-3, 2e-6)
+    runs[2]["evidence"] = _evidence(0.22, 1.3e-2, -0.2)
+    data = copy.deepcopy(ten)
+    data["shocktube"] = {"params": {}, "exact": {}, "runs": runs}
+    c = next(c for c in claims.evaluate(data) if c["id"] == "quadric2-shock")
+    assert c["verdict"] == claims.REPRODUCED and c["numbers"]["basis"] == "evidence" and c["numbers"]["noisy"]
+    assert "-20.0%" in c["result"]
+    runs[2]["evidence"] = _evidence(1.5e-3, 3e-6)  # far, but its gas at rest is quiet: partly
+    assert _with_runs(ten, runs)["quadric2-shock"] == claims.PARTLY
+    runs[2]["errors"]["density"]["L1"] = 0.011  # and close to exact: not reproduced
+    assert _with_runs(ten, runs)["quadric2-shock"] == claims.NOT
+
+
+def test_quadric1_front_is_argued_from_the_scene_criteria(ten):
+    runs = [_run("q-spline"), _run("quadric-1"), _run("quadric-2"), _run("quartic")]
+    for r in runs:
+        r["evidence"] = _evidence(1e-3, 2e-6, 0.001)
+        r["scene_criteria"] = {"left": {"alpha": 8.0, "M": 1.0, "N": 0.0}, "right": {"alpha": 2.0, "M": 1.0, "N": 0.0}}
+    runs[1]["scene_criteria"]["right"]["M"] = 33 / 32
+    runs[1]["evidence"] = _evidence(2.4e-3, 4e-6, 0.0327)
+    data = copy.deepcopy(ten)
+    data["shocktube"] = {"params": {}, "exact": {}, "runs": runs}
+    c = next(c for c in claims.evaluate(data) if c["id"] == "quadric1-front")
+    assert c["numbers"]["scene"]["explained_by_criterion1"] and "M(0, 2) = 1.03125" in c["note"]
+    assert "criterion 1 at the scene's alpha" in c["note"]
+    runs[1]["evidence"] = _evidence(2.4e-3, 4e-6, 0.0)  # the measured state no longer matches M(0, 2)
+    data["shocktube"]["runs"] = runs
+    c = next(c for c in claims.evaluate(data) if c["id"] == "quadric1-front")
+    assert not c["numbers"]["scene"]["explained_by_criterion1"] and "does not account for" in c["note"]
+
+
+def test_claim_9_against_the_exact_partitions_of_unity(ten):
+    c = next(c for c in ten["claims"] if c["id"] == "flat-gaussian-qspline")
+    assert c["verdict"] == claims.PARTLY  # B-spline, Double B-spline, Q-spline, Thrice are exact at alpha = 1
+    assert set(c["numbers"]["exact_at_alpha_1"]) == {"b-spline", "double-b-spline", "q-spline", "thrice"}
+    g = c["numbers"]["alpha_1"]["gaussian"]
+    assert g["max_dev_M"] == pytest.approx(1.03e-4, rel=0.01) and g["max_abs_N"] == pytest.approx(6.5e-4, rel=0.01)
+    changed = copy.deepcopy(ten)
+    for e in changed["kernels"]:
+        if e["id"] == "gaussian":
+            e["criteria"]["alpha_1"] = {"alpha": 1.0, "max_dev_M": 0.0, "max_abs_N": 0.0}
+    assert verdicts(claims.evaluate(changed))["flat-gaussian-qspline"] == claims.REPRODUCED
+
+
+def test_claims_are_decided_under_both_N_conventions(ten):
+    c = {x["id"]: x for x in ten["claims"]}
+    assert all("convention" in x for x in ten["claims"])
+    assert not any(x["convention"]["dependent"] for x in ten["claims"])  # measured: no verdict changes
+    l2 = {e["id"]: e["criteria"] for e in ten["kernels"]}
+    # but the order changes: Quadric 2 and Double B-spline swap places by l2
+    assert l2["double-b-spline"]["l2"] > l2["quadric-2"]["l2"]
+    assert l2["double-b-spline"]["eq10"]["l2"] < l2["quadric-2"]["eq10"]["l2"]
+    assert c["l2-not-good"]["convention"]["result_eq10"] is not None
+    changed = copy.deepcopy(ten)  # make Eq. 10's l2 put Quadric 2 first: best-kernels flips with the convention
+    for e in changed["kernels"]:
+        if e["id"] == "quadric-2":
+            e["criteria"]["eq10"]["l2"] = 1e-9
+    flipped = next(x for x in claims.evaluate(changed) if x["id"] == "best-kernels")
+    assert flipped["verdict"] == claims.REPRODUCED and flipped["convention"]["dependent"]
+    assert flipped["convention"]["verdict_eq10"] != claims.REPRODUCED
+    assert r"\textbf{reproduced}}*" in render.T.claims_table({"claims": [flipped]})
+
+
+def test_claim_19_says_the_papers_premise_is_false(ten):
+    runs = [_run("q-spline"), _run("quadric-1", density=0.0115), _run("quadric-2", density=0.135), _run("quartic")]
+    c = _critical(ten, runs)
+    assert c["numbers"]["premise_holds"] is False
+    assert c["note"].startswith("The paper's premise, that Quadric 2 has the largest l1, is false here")
+    changed = copy.deepcopy(ten)
+    for e in changed["kernels"]:
+        if e["id"] == "quadric-2":
+            e["criteria"]["l1"] = 1.0
+    c = _critical(changed, runs)
+    assert c["numbers"]["premise_holds"] is True and "premise holds here" in c["note"]
+
+
+def test_identities_reach_the_report(ten):
+    assert ten["identities"] == [{"kernel": "quartic", "name": "Quartic", "same_as": "wendland-c2-1d",
+                                  "same_as_name": "Wendland C2 (1D)", "factor": "5/8"}]
+    assert "the paper's Quartic (No.~8) is exactly Wendland C2 (1D) times" in render.blocks(ten)["IDENTITIES"]

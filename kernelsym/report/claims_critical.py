@@ -145,11 +145,11 @@ def _critical(d):
                    f"{logs['l2']:.3f})")
     holds, stated = premise(d)
     numbers["premise_holds"] = holds
-    argument, decide = stated + _paper_argument(d, ids, err), _separable(d)
+    argument, decide = _paper_argument(d, ids, err), _separable(d)
     if numbers["l1_rank"] == numbers["l2_rank"]:
         return UNCHECKABLE, result, numbers, (
-            "The l1 and l2 rankings of these kernels coincide, so the rank test cannot separate criterion 1 from "
-            "criterion 3. " + argument + decide).strip()
+            stated + "The l1 and l2 rankings of these kernels coincide, so the rank test cannot separate criterion 1 "
+            "from criterion 3. " + argument + decide).strip()
     ties, flips = _left_out(d, ids, err)
     numbers.update({"jackknife_ties": ties, "jackknife_reversals": flips})
     if rho["l1"] == rho["l2"] or ties or flips:
@@ -157,9 +157,9 @@ def _critical(d):
                    + ("ties or reverses" if ties and flips else "ties" if ties else "reverses")
                    + " the order of the two correlations: the difference rests on a single kernel. "
                    if (ties or flips) else "The two rank correlations are equal. ")
-        return UNCHECKABLE, result, numbers, (fragile + argument + decide).strip()
+        return UNCHECKABLE, result, numbers, (stated + fragile + argument + decide).strip()
     verdict = REPRODUCED if rho["l1"] > rho["l2"] and rho["l1"] > 0 else NOT if rho["l2"] > rho["l1"] else PARTLY
-    return verdict, result, numbers, argument.strip()
+    return verdict, result, numbers, (stated + argument).strip()
 
 
 #: this module's claims in the paper's order

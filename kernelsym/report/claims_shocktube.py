@@ -156,8 +156,8 @@ def _undisturbed(run: dict, side: str) -> float | None:
        "mean signed error (SPH - exact) of density and pressure just ahead of the exact shock (x_s < x <= x_s + 3h), "
        "Quadric 1 against Q-spline and Quartic: reproduced when positive for both fields and larger than both "
        "others'; partly when positive but not larger, or when this holds on the plateau behind the shock instead. "
-       "The cause is argued from the criteria at the scene's alpha = h/d (2 on the right): M(0, alpha) - 1 beside the "
-       "measured error of the undisturbed right state's density.")
+       "The cause is argued from the criteria at the scene's alpha = h/d (2 on the right): the excess M(0, alpha) - 1 "
+       "beside the measured error of the undisturbed right state's density.")
 @needs(None, (), runs=("quadric-1", "q-spline", "quartic"))
 def _q1_front(d):
     runs = {k: _run(d, k) for k in ("quadric-1", "q-spline", "quartic")}
@@ -197,8 +197,8 @@ def _q1_front(d):
         if explained:
             notes.append(f"The excess is criterion 1 at the scene's alpha: on the right lattice (h/d = {alpha:g}) "
                          f"Quadric 1's density sum gives M(0, {alpha:g}) = {M:.6g} times the true density, which the "
-                         "measured undisturbed state matches; the paper ascribes it to criterion 2 (dW/dq(0) != 0), "
-                         "which does not enter a density sum.")
+                         "measured undisturbed state matches; the paper ascribes it to criterion 2 (dW/dq(0+) is not "
+                         "0), which does not enter a density sum.")
         else:
             notes.append(f"M(0, {alpha:g}) - 1 = {M - 1.0:+.2%} does not account for the measured {measured:+.2%}.")
     return verdict, result, numbers, " ".join(notes)

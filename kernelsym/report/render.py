@@ -101,7 +101,15 @@ def _identities(data: dict) -> str:
     items = data.get("identities") or []
     if not items:
         return ""
-    words = [rf"{escape(i['name'])} is exactly {escape(i['same_as_name'])} times ${expr(i['factor'])}$" for i in items]
+    from kernelsym import catalogue
+
+    numbers = {k.id: k.number for k in catalogue.TABLE1}
+
+    def who(kid, name):
+        return (rf"the paper's {escape(name)} (No.~{numbers[kid]})" if kid in numbers else escape(name))
+
+    words = [rf"{who(i['kernel'], i['name'])} is exactly {who(i['same_as'], i['same_as_name'])} times "
+             rf"${expr(i['factor'])}$" for i in items]
     return (r"\noindent\textbf{Identities.} After normalisation these kernels are the same function: "
             + "; ".join(words) + r" (the constant is absorbed by $\sigma_d$ in every dimension, so their criteria, "
             r"$l_1$, $l_2$ and shock tubes coincide).\par" + "\n")
@@ -111,7 +119,7 @@ def _captions() -> dict:
     from kernelsym.figures import DEFAULT_ALPHA, DEFAULT_U
 
     a, (u4, u5) = f"{DEFAULT_ALPHA:g}", (f"{x:g}" for x in DEFAULT_U)
-    log = r" Lower panel: the same on a logarithmic axis, {} (exact values, below $10^{{-15}}$, are drawn at the floor)."
+    log = r" Lower panel: the same on a logarithmic axis, {} (values below $10^{{-16}}$, rounding of an exact zero, are drawn at the floor)."
     return {
         "fig2": rf"$M$ against the estimated point's position $u/d$ at $\alpha = h/d = {a}$ (the paper's Fig.~2)."
                 + log.format(r"$|M - 1|$"),

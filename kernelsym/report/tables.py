@@ -174,16 +174,17 @@ def criteria(data: dict) -> str:
         rows.append([str(r["rank"]), _label(e), _name(e) + ("*" if c["normalised_for_criteria"] else ""), s(c["l1"]),
                      f"{s(c['l2'])} ({ranks2[e['id']]})", s(eq10.get("l2")) + (f" ({eq10_ranks[e['id']]})"
                                                                               if e["id"] in eq10_ranks else ""),
-                     f"{s(wm['M'] - 1.0)} at {_at(wm['u'], wm['alpha'])}",
-                     f"{s(wn['N'])} at {_at(wn['u'], wn['alpha'])}"])
+                     rf"{s(wm['M'] - 1.0)}\newline{{\footnotesize at {_at(wm['u'], wm['alpha'])}}}",
+                     rf"{s(wn['N'])}\newline{{\footnotesize at {_at(wn['u'], wn['alpha'])}}}"])
     failed = [e for e in data["kernels"] if e["criteria"] is None]
     rows += [["--", _label(e), _name(e), _failed_cell(_failure(e, "criteria", "analysis") or "not computed", 5)]
              for e in failed]
-    out = _longtable(r"@{}r r L{2.1cm} l l l l l@{}",
-                     ["Rank", "No.", "Name", "$l_1$", "$l_2$ (rank)", r"$l_2$, Eq.~10 $N$", r"worst $M - 1$ at $(u/d, \alpha)$",
-                      r"worst $N$ at $(u/d, \alpha)$"], rows,
+    out = _longtable(r"@{}r r L{2.3cm} l l l L{2.5cm} L{2.5cm}@{}",
+                     ["Rank", "No.", "Name", "$l_1$", "$l_2$ (rank)", r"$l_2$, Eq.~10 $N$", r"worst $M - 1$",
+                      r"worst $N$"], rows,
                      r"Criteria 1 and 3: $l_1$, $l_2$ (Eqs.~11--12) and the worst $M - 1$ and $N$ on the grid; "
-                     r"$l_2$ also with the paper's $N$ of Eq.~10 as printed ($\alpha$ times ours), with its rank.",
+                     r"$l_2$ also with the paper's $N$ of Eq.~10 as printed ($\alpha$ times ours), with its rank; "
+                     r"the worst points are at $(u/d, \alpha)$.",
                      colsep="3pt")
     if any(e["criteria"] and e["criteria"]["normalised_for_criteria"] for e in data["kernels"]):
         out += r"\noindent * normalised for the criteria with its exact $\sigma_1$.\par" + "\n"
