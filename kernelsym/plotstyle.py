@@ -13,7 +13,7 @@ STYLE = {
     "font.family": "serif",
     "font.serif": ["cmr10"],
     "mathtext.fontset": "cm",
-    "axes.formatter.use_mathtext": True,  # cmr10 has no minus sign or multiplication sign: tick labels go through mathtext
+    "axes.formatter.use_mathtext": True,  # cmr10 lacks the minus and times signs: tick labels go through mathtext
     "axes.unicode_minus": False,
     "font.size": 10.0,
     "legend.fontsize": 9.0,

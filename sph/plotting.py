@@ -63,7 +63,7 @@ def figure7(results, sol, t_end: float, window=(-0.4, 0.4)):
             ax = fig.add_subplot(grid[row, col])
             res = fig.add_subplot(grid[row + 1, col], sharex=ax)
             ax.plot(xs, exact[key], color="black", lw=1.1, label="exact", zorder=10)
-            res.axhline(0.0, color="black", lw=0.8, zorder=10)
+            res.axhline(0.0, color="black", lw=0.8, zorder=10, label="zero")
             span = 0.0
             for z, result in enumerate(runs):
                 x, y = result.x, getattr(result, attr)
@@ -77,7 +77,7 @@ def figure7(results, sol, t_end: float, window=(-0.4, 0.4)):
                           "mew": 0.7, "zorder": 2 + z}
                     span = max(span, float(np.max(np.abs(diff))) if diff.size else 0.0)
                 ax.plot(x[keep], y[keep], lw=0, label=result.summary["name"], **kw)
-                res.plot(x[keep], diff, lw=0, **kw)
+                res.plot(x[keep], diff, lw=0, label=f"{result.summary['name']} - exact", **kw)
             if span > 0:
                 res.set_ylim(-1.15 * span, 1.15 * span)
             ax.set_ylabel(label)

@@ -296,7 +296,7 @@ def test_pdf_compiles_with_figures_and_counts_pages(tmp_path, monkeypatch):
     assert all((tmp_path / p).exists() for p in files.data["figures"]["files"].values())
     assert r"\includegraphics" in files.tex.read_text()
     pages = files.data["output"]["pages"]
-    assert 7 <= pages <= 12
+    assert 7 <= pages <= 16  # the clearpages before Table 1 and the failures, the stability section
     log = (tmp_path / "report.log").read_text(encoding="utf-8", errors="replace")
     assert "undefined" not in log.lower()  # no '??' reference, no undefined control sequence
     overfull = [float(x) for x in re.findall(r"Overfull \\hbox \(([\d.]+)pt too wide\)", log)]

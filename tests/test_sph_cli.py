@@ -2,10 +2,12 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from sph.cli import COMMANDS, main
 from sph.cli.shocktube import _csv, paper_table
+from sph.exact.riemann import sample_profile
 from sph.studies import bench
 
 
@@ -42,7 +44,8 @@ def test_shocktube_json_has_placement_regions_evidence_and_scene_criteria(tmp_pa
     assert data["placement"] == "liu" and data["errors"]["density"]["L1_volume"] > 0
     assert set(data["regions"]["density"]) == {"left_state", "rarefaction", "plateau_contact", "shock", "right_state"}
     assert set(data["scene_criteria"]) == {"left", "right"}
-    assert set(data["scene_criteria"]["right"]) >= {"alpha", "M", "N"} and data["scene_criteria"]["right"]["M"] == 1.03125
+    right = data["scene_criteria"]["right"]
+    assert set(right) >= {"alpha", "M", "N"} and right["M"] == 1.03125
     assert set(data["evidence"]) >= {"velocity_rms_at_rest", "energy_error", "undisturbed"}
 
 
@@ -147,10 +150,18 @@ def test_paper_reproduces_fig7_end_to_end(tmp_path, capsys):
     # the figure: density, pressure, velocity, energy panels, each with the exact solution and one series per kernel
     results = [run_shocktube(k, steps=5) for k in PAPER_KERNELS]
     fig = figure7(results, results[0].solution, results[0].summary["t_end"])
-    assert [ax.get_ylabel() for ax in fig.axes] == ["density", "pressure", "velocity", "internal energy"]
-    for ax in fig.axes:
-        assert [line.get_label() for line in ax.get_lines()] == ["exact", "Q-spline", "Quadric 1", "Quadric 2",
-                                                                  "Quartic"]
+    profiles, residuals = fig.axes[0::2], fig.axes[1::2]
+    assert [ax.get_ylabel() for ax in profiles] == ["density", "pressure", "velocity", "internal energy"]
+    order = sorted(results, key=lambda r: -r.summary["errors"]["density"]["L1"])  # the worst drawn first, beneath
+    names = [r.summary["name"] for r in order]
+    for ax, res, attr in zip(profiles, residuals, ("rho", "p", "v", "e"), strict=True):
+        assert [line.get_label() for line in ax.get_lines()] == ["exact", *names]
+        assert [line.get_label() for line in res.get_lines()] == ["zero", *(f"{n} - exact" for n in names)]
+        for line, r in zip(res.get_lines()[1:], order, strict=True):  # the residual panel is SPH - exact
+            x, y = line.get_data()
+            key = {"rho": "density", "p": "pressure", "v": "velocity", "e": "energy"}[attr]
+            assert np.allclose(y, getattr(r, attr)[np.isin(r.x, x)] - sample_profile(r.solution, x, 0.015)[key],
+                               rtol=0, atol=1e-12)
     # the readable form prints the error table
     assert main(["shocktube", "--paper", "--out", str(out), "--steps", "5"]) == 0
     text = capsys.readouterr().out
@@ -164,6 +175,6 @@ def test_fig7_leaves_out_runs_that_did_not_reach_t_end_and_names_them():
     results = [run_shocktube("b-spline"), run_shocktube("double-b-spline")]
     assert [r.status for r in results] == ["ok", "unstable"]
     fig = figure7(results, results[0].solution, 0.15)
-    for ax in fig.axes:
+    for ax in fig.axes[0::2]:
         assert [line.get_label() for line in ax.get_lines()] == ["exact", "B-spline"]
     assert any("Double B-spline (unstable at step 3" in t.get_text() for t in fig.texts)

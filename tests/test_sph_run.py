@@ -195,8 +195,10 @@ def test_scene_criteria_of_quadric_1_are_exact():
     assert _exact_M0(quadric, 2) == Fraction(33, 32) and _exact_M0(quadric, 8) == Fraction(513, 512)
     s = run_shocktube("quadric-1", threads=1).to_json()
     sc = s["scene_criteria"]
-    assert sc["left"]["alpha"] == pytest.approx(8.0, rel=1e-14) and sc["right"]["alpha"] == pytest.approx(2.0, rel=1e-14)
-    assert sc["right"]["M"] == pytest.approx(33 / 32, rel=1e-14) and sc["left"]["M"] == pytest.approx(513 / 512, rel=1e-14)
+    assert sc["left"]["alpha"] == pytest.approx(8.0, rel=1e-14)
+    assert sc["right"]["alpha"] == pytest.approx(2.0, rel=1e-14)
+    assert sc["right"]["M"] == pytest.approx(33 / 32, rel=1e-14)
+    assert sc["left"]["M"] == pytest.approx(513 / 512, rel=1e-14)
     # N is worst at u = 0: w'(0+)/alpha = -(3/4)/alpha (criterion 2 fails)
     assert sc["right"]["N"] == pytest.approx(-0.375, rel=1e-13) and sc["right"]["N_u"] == 0.0
     # the undisturbed right state sits high by about M(0, 2) - 1 = 3.1 % (measured 3.3 %)

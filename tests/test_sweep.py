@@ -207,5 +207,5 @@ def test_region_orders_and_local_orders_from_exact_power_laws():
     assert series["region_orders"]["rarefaction"] == pytest.approx(0.0, abs=1e-12)
     assert series["regions"]["shock"] == [2 / 400, 2 / 800, 2 / 1600]
     e = [2 * n**-1.0 + 1e-4 for n in ns]
-    assert series["local_order"] == pytest.approx([math.log(e[0] / e[1]) / math.log(2), math.log(e[1] / e[2]) / math.log(2)])
+    assert series["local_order"] == pytest.approx([math.log(e[k] / e[k + 1]) / math.log(2) for k in (0, 1)])
     assert series["local_order"][1] < series["local_order"][0]  # the stall shows in the local order

@@ -185,7 +185,8 @@ def _q1_front(d):
     numbers = {k: r["near_shock"] for k, r in runs.items()}
     alpha, M = _scene_M(d, "quadric-1", "right")
     measured = _undisturbed(runs["quadric-1"], "right")
-    notes = [] if verdict == REPRODUCED else ["'In front of the shock' is read as the undisturbed gas just ahead of it."]
+    notes = [] if verdict == REPRODUCED else \
+        ["'In front of the shock' is read as the undisturbed gas just ahead of it."]
     if M is not None and measured is not None:
         others = {k: _undisturbed(runs[k], "right") for k in ("q-spline", "quartic")}
         explained = abs(measured - (M - 1.0)) <= EXPLAINED * abs(M - 1.0) and abs(M - 1.0) > 1e-12

@@ -50,8 +50,8 @@ def kernel_entry(kernel) -> dict:
 def analysis_section(kernel) -> dict:
     """Exact analysis in 1D (Eqs. 1, 3, 8: normalisation, sigma_1..3, moments, dW/dq(0)) and the Fourier sign."""
     from kernelsym.analysis import analyse, to_json
-    from kernelsym.errors import KernelError
     from kernelsym.analysis.fourier import fourier_sign
+    from kernelsym.errors import KernelError
 
     analysis = to_json(analyse(kernel), 1)
     fourier = {}
@@ -277,7 +277,8 @@ def placement_section(particles: int) -> dict:
     return {"kernel": PLACEMENT_KERNEL, "paper": PAPER_PLACEMENT, "runs": runs}
 
 
-def shocktube_section(runs: list[dict], particles: int, placement: str = "cell", placements: dict | None = None) -> dict:
+def shocktube_section(runs: list[dict], particles: int, placement: str = "cell",
+                      placements: dict | None = None) -> dict:
     """The shock-tube part: the scene's parameters, the exact waves, the runs, the criteria at the scene's alpha
     (``scene_criteria[kernel id]``: ``{"left"|"right": {"alpha", "M", "N", "N_u"}}``) and the layouts compared."""
     params, _, t_end = exact_solution(particles)
@@ -348,8 +349,8 @@ def conventions(entries: list[dict], grid: dict | None, shocktube: dict | None, 
         out.append({"topic": "criteria at the scene", "text": (
             "The shock tube does not run at the criteria grid's alpha in [0.8, 1.5]: with h = 0.015 fixed, "
             "alpha = h/d = 8 on the left and 2 on the right. There M(0, alpha) is the density a particle of the "
-            "undisturbed lattice gets from Eq. 13 relative to the exact one, and N the largest |N(u/d, alpha)| over u/d "
-            "(Section on the shock tube, table of the criteria at the scene).")})
+            "undisturbed lattice gets from Eq. 13 relative to the exact one, and N the largest |N(u/d, alpha)| over "
+            "u/d (the shock-tube section's table of the criteria at the scene).")})
         out.append({"topic": "instability", "text": (
             "A run is unstable when the solver stops it (a non-finite value, rho <= 0, e <= 0 or a particle past the "
             "fixed ghosts). Evidence that does not hang on the time step is measured in every run: the rms velocity "
@@ -409,7 +410,7 @@ def provenance(command: str | None = None) -> dict:
     if epoch and epoch.strip().isdigit():
         import datetime
 
-        out["date"] = datetime.datetime.fromtimestamp(int(epoch), datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+        out["date"] = datetime.datetime.fromtimestamp(int(epoch), datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     return out
 
 

@@ -75,10 +75,12 @@ def _claims_detail(data: dict) -> str:
         conv = c.get("convention") or {}
         if conv.get("dependent"):
             text = (f"the verdict depends on the N convention: under the paper's Eq. 10 N (alpha times ours) it is "
-                    f"'{conv['verdict_eq10']}'" + (f"; there: {conv['result_eq10']}" if conv.get("result_eq10") else ""))
+                    f"'{conv['verdict_eq10']}'" + (f"; there: {conv['result_eq10']}" if conv.get("result_eq10")
+                                                   else ""))
             out.append(rf"\claimpart{{Convention}}{{\textcolor{{partly}}{{{prose(text)}}}}}")
         elif conv.get("result_eq10"):
-            out.append(rf"\claimpart{{Convention}}{{{prose('the same verdict under the paper Eq. 10 N: ' + conv['result_eq10'])}}}")
+            same = prose("the same verdict under the paper's Eq. 10 N: " + conv["result_eq10"])
+            out.append(rf"\claimpart{{Convention}}{{{same}}}")
     return "\n".join(out) + "\n"
 
 
@@ -119,7 +121,8 @@ def _captions() -> dict:
     from kernelsym.figures import DEFAULT_ALPHA, DEFAULT_U
 
     a, (u4, u5) = f"{DEFAULT_ALPHA:g}", (f"{x:g}" for x in DEFAULT_U)
-    log = r" Lower panel: the same on a logarithmic axis, {} (values below $10^{{-16}}$, rounding of an exact zero, are drawn at the floor)."
+    log = (r" Lower panel: the same on a logarithmic axis, {} (values below $10^{{-16}}$, rounding of an exact zero, "
+           r"are drawn at the floor).")
     return {
         "fig2": rf"$M$ against the estimated point's position $u/d$ at $\alpha = h/d = {a}$ (the paper's Fig.~2)."
                 + log.format(r"$|M - 1|$"),

@@ -8,7 +8,7 @@ per kernel, claim or run); a kernel whose section failed keeps its row, with the
 
 from __future__ import annotations
 
-from kernelsym.report.latex import VERDICT_COLOUR, escape, expr, fixed, m, num, prose, s, value
+from kernelsym.report.latex import VERDICT_COLOUR, escape, expr, fixed, num, prose, s, value
 
 
 def _label(e: dict) -> str:
@@ -232,7 +232,8 @@ def _evidence_table(runs: list[dict]) -> str:
     return _longtable(r"@{}L{2.6cm} l l l l@{}", ["Kernel", r"$v_\mathrm{rms}$ at rest", r"$\Delta E / E$",
                                                  r"$\rho$ left state", r"$\rho$ right state"], rows,
                       r"Evidence that does not depend on the time step, at the end of each run: the rms velocity "
-                      r"where the exact gas is still at rest ($x < x_\mathrm{head} - 3h$, $x > x_s + 3h$), the relative "
+                      r"where the exact gas is still at rest ($x < x_\mathrm{head} - 3h$, $x > x_s + 3h$), the "
+                      r"relative "
                       r"change of the total energy, and the error of the mean density of each undisturbed state."
                       r"\label{tab:evidence}")
 
@@ -257,8 +258,9 @@ def _scene_table(st: dict) -> str:
                          (r"$M(0, {:g})$", r"worst $N$", r"$\rho$ measured")]
     return _longtable(r"@{}L{2.6cm} l l l l l l@{}", head, rows,
                       r"Criteria 1 and 3 at the scene's own $\alpha = h/d$ (left: " + f"{alphas['left']['alpha']:g}"
-                      r", right: " + f"{alphas['right']['alpha']:g}" + r"), not the grid's $[0.8, 1.5]$: $M(0, \alpha)$ "
-                      r"is the density a particle of the undisturbed lattice gets from Eq.~13 relative to the true one; "
+                      r", right: " + f"{alphas['right']['alpha']:g}" + r"), not the grid's $[0.8, 1.5]$: "
+                      r"$M(0, \alpha)$ is the density a particle of the undisturbed lattice gets from Eq.~13 "
+                      r"relative to the true one; "
                       r"beside it the measured error of that undisturbed state.\label{tab:scene}", colsep="4pt")
 
 
