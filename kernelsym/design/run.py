@@ -234,9 +234,9 @@ def design(text: str, support, params, bounds: str | None = None, require=(), ob
     inequalities = sorted((r for r in reqs if r.kind == "inequality"), key=lambda r: r.key == "dispersion-stable")
     best = None
     errors = []
+    counter = {"n": 0, "seconds": 0.0}  # every objective evaluation of the run (all branches and floors)
     for b in usable:
         for margin in MARGINS[: 1 if not inequalities else len(MARGINS)]:
-            counter = {"n": 0, "seconds": 0.0}
             try:
                 problem, code, integral, compiled = _problem(fam, b, box, inequalities, objective_fn, g, margin,
                                                              counter)
