@@ -111,8 +111,16 @@ def _normalisable(kernels, args) -> tuple[list, list[tuple[str, str]]]:
 
     if not args.all:
         return kernels, []
+    from kernelsym.numeric.codegen import numeric
+
     kept, skipped = [], []
     for kernel in kernels:
+        try:  # the generated module exists only for a normalisable kernel, and is cached: no SymPy when warm
+            numeric(kernel, args.dim)
+            kept.append(kernel)
+            continue
+        except KernelError:
+            pass
         status = normalisation_status(kernel, args.dim)
         if status.normalisable or kernel not in catalogue.CATALOGUE:
             kept.append(kernel)
