@@ -57,14 +57,16 @@ def text(data: dict) -> str:
                 lines.append(f"pair loops vs fixed-window yardstick, N = {yard['particles']}, {y['threads']} "
                              "thread(s): "
                              f"{y['solver_ns_per_pair']:.2f} vs {y['yardstick_ns_per_pair']:.2f} ns/pair, ratio "
-                             f"{y['ratio']:.3f} (rho, a, de agree to {worst:.1e})")
+                             f"{y['ratio']:.3f} (CPU-time ratio {y['cpu_ratio'] or float('nan'):.3f}; rho, a, de "
+                             f"agree to {worst:.1e})")
     comp = data.get("compile")
     if comp:
         for label, key in (("empty caches", "cold"), (f"new kernel ({comp['new_kernel']})", "new_kernel_run"),
                            ("warm", "warm")):
             st = comp[key]
-            parts = ", ".join(f"{name} {st[name]['wall_s']:.2f}" for name in comp["stages"])
-            lines.append(f"compile, {label}: {st['process_wall_s']:.2f} s for the process ({parts})")
+            parts = ", ".join(f"{name} {st[name]['wall_s']:.2f}/{st[name]['cpu_s']:.2f}" for name in comp["stages"])
+            lines.append(f"compile, {label}: {st['process_wall_s']:.2f} s wall, {st['process_cpu_s']:.2f} s CPU for "
+                         f"the process (stages wall/CPU s: {parts})")
     load = data.get("load")
     if load:
         lines.append(f"load averages {load['before']} before, {load['after']} after, on {load['cpu_count']} cores")

@@ -117,7 +117,8 @@ def yardstick(kernel: str = "b-spline", particles: int = YARDSTICK_PARTICLES, st
             out[f"{t}_thread" + ("s" if t > 1 else "")] = {
                 "threads": t, "pairs": pairs, "window_K": K,
                 "solver_ns_per_pair": solver_s * 1e9 / pairs, "yardstick_ns_per_pair": yard_s * 1e9 / pairs,
-                "ratio": solver_s / yard_s, "solver_cpu_s": solver_cpu, "solver_run_s": solver_s,
+                "ratio": solver_s / yard_s, "cpu_ratio": solver_cpu / yard_cpu if yard_cpu > 0 else None,
+                "solver_cpu_s": solver_cpu, "solver_run_s": solver_s,
                 "yardstick_cpu_s": yard_cpu, "yardstick_run_s": yard_s, "max_relative_difference": diff}
     finally:
         numba.set_num_threads(saved)
@@ -183,7 +184,7 @@ def measure(kernel="b-spline", steps: int = 5, max_particles: int | None = None,
         "repeats": repeats,
         "max_threads": most,
         "threads": None if n_yard is None else threads_runs(kernel, n_yard, steps, repeats),
-        "yardstick": None if n_yard is None else yardstick(kernel, n_yard, steps, max(repeats, 3)),
+        "yardstick": None if n_yard is None else yardstick(kernel, n_yard, steps, max(repeats, 5)),
     }
     if compile_stages:
         from kernelsym import catalogue

@@ -15,7 +15,9 @@
 :func:`measure` runs :func:`stages` in fresh interpreters (``python -c``) with private, empty cache
 directories (``KERNELSYM_CACHE`` and ``NUMBA_CACHE_DIR``): ``cold`` (empty caches, the paper's
 B-spline), ``new_kernel`` (another kernel once the solver's own code is cached) and ``warm`` (the first
-kernel again). Each gets the wall time of the whole process too (interpreter start included).
+kernel again). Each gets the wall and CPU time of the whole process too (``process_wall_s``,
+``process_cpu_s``: interpreter start and exit included). On a busy machine the CPU times are the
+figures to read (a single-threaded compile takes its CPU time as wall time on a quiet machine).
 """
 
 from __future__ import annotations
@@ -74,14 +76,19 @@ def _fresh_process(kernel: str, caches: str) -> dict:
     path = os.pathsep.join([here, *filter(None, [os.environ.get("PYTHONPATH")])])
     env = {**os.environ, "KERNELSYM_CACHE": os.path.join(caches, "kernelsym"),
            "NUMBA_CACHE_DIR": os.path.join(caches, "numba"), "PYTHONPATH": path}
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run([sys.executable, "-c", _CODE, kernel], env=env, capture_output=True, text=True,
                           timeout=900, check=False)
     wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
         raise RuntimeError(f"compile-time probe failed: {done.stderr.strip().splitlines()[-1:]}")
     data = json.loads(done.stdout.strip().splitlines()[-1])
     data["process_wall_s"] = wall
+    data["process_cpu_s"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     return data
 
 
