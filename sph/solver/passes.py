@@ -20,9 +20,10 @@ Threads: blocks are fixed (:data:`BLOCK`, independent of the thread count) and w
 places; their halo rows are added serially in block order, so one or two threads give
 bit-identical results. The parallel drivers hand out the blocks in the order of :func:`spread`.
 
-Buffers (:class:`Buffers`): the halo rows and the per-block scratch rows are allocated once per
-run and reused; they are as wide as the widest neighbour range needs and are replaced by wider
-ones (:func:`sph.solver.passes.buffers`) when the particles bunch up.
+Buffers (:data:`BUFFERS`, made by :func:`buffers`): the halo rows and the per-block scratch rows
+are allocated once per run (in Python: no array allocation is compiled) and reused; they are as
+wide as the widest neighbour range needs, and replaced by wider ones when the particles bunch up
+(a driver given too narrow buffers evaluates nothing and says so: pairs = -1).
 """
 
 from __future__ import annotations
