@@ -27,16 +27,16 @@ KERNELS = [M4, catalogue.get("wendland-c4-3d"), catalogue.get("q-spline"), catal
 #: relative tolerance per value against the 30-digit exact value; values within 1e-15 of the function's largest
 #: |value| on the grid count absolutely (at the zeros of dw, gsoft... no relative accuracy exists)
 RTOL, ATOL = 2e-14, 1e-15
-#: kernels with transcendental pieces are printed in closed form beyond the Taylor series near q = 0: dphi/dh
-#: (-> 0 at R as a difference of logs or cosines) and M(q)/q^2 lose digits there (measured worst 9.4e-12 for the
-#: Cosine's dphi/dh at q = 1.95, 1.6e-10 for 1/X,2's); every polynomial kernel is held to RTOL
-LOOSE = {"cosine": 2e-11, "inverse-x-2": 4e-10}
+#: 1/X,2 keeps its closed form (logs) between its Taylor series at 0 and at R: the force and potential there
+#: are differences of O(1/q) terms (measured worst 2.7e-13, gsoft at q = 0.76); every other kernel is held to RTOL
+LOOSE = {"inverse-x-2": 5e-13}
 
 
 def _grid(kernel) -> list[float]:
     r = float(kernel.support)
     knots = [float(k) for k in kernel.knots]
-    points = [0.0, 1e-3, *(r * i / 37 for i in range(1, 37)), *knots, *(k * (1 - 1e-9) for k in knots), r, r * 1.5, 3 * r]
+    points = [0.0, 1e-3, *(r * i / 37 for i in range(1, 37)), *knots, *(k * (1 - 1e-9) for k in knots),
+              r, r * 1.5, 3 * r]
     return sorted(set(points))
 
 

@@ -39,7 +39,8 @@ from kernelsym.symbols import q
 
 __all__ = [
     "DPS", "GRID", "MAX_ORDER", "SYMPY_SECONDS", "Analysis", "Knot", "Normalisation", "Verdict", "analyse",
-    "ball_measure", "companions", "continuity", "continuity_class", "derivatives", "is_finite_number", "is_numeric", "is_zero",
+    "ball_measure", "companions", "continuity", "continuity_class", "derivatives", "is_finite_number", "is_numeric",
+    "is_zero",
     "monotonicity", "normalisation", "normalisation_status", "normalised", "positivity", "radial_integral", "sigma",
     "to_json", "value_json",
 ]

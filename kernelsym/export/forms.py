@@ -19,7 +19,9 @@ Each piece is put in a form that keeps its relative accuracy (:func:`stable`): a
 rational coefficients is factored over Q, linear factors oriented positive on the piece, as ``(2 - q)**3``
 (so w and dphi/dh keep their digits as they vanish at R), other factors in Horner form in q - c with the
 centre c chosen as the numba code generator chooses it; anything else is
-left as SymPy prints it. Constants are folded to 40-digit floats (:func:`fold`) just before printing.
+left as SymPy prints it, with Taylor polynomials at the ends where it cancels (:mod:`kernelsym.export.series`).
+Near R the softening is printed as the point mass plus a correction that vanishes there. Constants are
+folded to 40-digit floats (:func:`fold`) just before printing.
 """
 
 from __future__ import annotations
@@ -27,13 +29,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cache
 
-import mpmath
 import sympy as sp
 
 from kernelsym.analysis.companions import BEYOND, companions
-from kernelsym.analysis.exact import SYMPY_SECONDS, OutOfTime, is_finite_number, time_limit, value_at
+from kernelsym.analysis.exact import is_finite_number, value_at
 from kernelsym.analysis.normalise import normalisation_status
 from kernelsym.errors import KernelError
+from kernelsym.export import series
 from kernelsym.kernel import Kernel
 from kernelsym.numeric.codegen import _center, _shifted
 from kernelsym.symbols import q
@@ -148,7 +150,7 @@ def _zero_limit(expr: sp.Expr) -> sp.Expr | None:
 EDGE = ("phi", "force", "gsoft")
 
 
-def _rational_over_q(expr: sp.Expr) -> bool:
+def rational_over_q(expr: sp.Expr) -> bool:
     """True when ``expr`` is a constant times a rational function of q with rational coefficients."""
     rest = expr.as_independent(q, as_Add=False)[1]
     if not rest.is_rational_function(q):
@@ -157,7 +159,7 @@ def _rational_over_q(expr: sp.Expr) -> bool:
     return all(sp.Poly(p, q).domain in (sp.ZZ, sp.QQ) for p in parts)
 
 
-def _function(name: str, kernel: Kernel, exprs, beyond) -> Function:
+def _function(name: str, kernel: Kernel, exprs, beyond, zero: bool = True) -> Function:
     """The pieces of one function; on the upper half of the last piece of :data:`EDGE` functions, the point
     mass plus a correction that vanishes at R as a power of (R - q), factored (M(q)/q^2 near R is
     1/q^2 minus a small difference: printed directly it loses up to 7 digits near R)."""
@@ -165,108 +167,50 @@ def _function(name: str, kernel: Kernel, exprs, beyond) -> Function:
     last = kernel.pieces[-1]
     if name in EDGE and kernel.compact:
         correction = sp.expand(exprs[-1] - beyond)
-        if _rational_over_q(correction):
+        if rational_over_q(correction):
             mid = (last.lo + last.hi) / 2
             pieces[-1] = (mid, stable(exprs[-1], last.lo, mid))
             pieces.append((last.hi, sp.Add(beyond, stable(correction, mid, last.hi), evaluate=False)))
-    return Function(name, tuple(pieces), beyond if kernel.compact else None, _zero_limit(exprs[0]))
+    return Function(name, tuple(pieces), beyond if kernel.compact else None, _zero_limit(exprs[0]) if zero else None)
 
 
-#: terms of the Taylor series used near q = 0 for kernels whose first piece is not a rational function
-SERIES_TERMS = 40
-#: the series is used on [0, q_s) for the largest q_s here where every series is within 1e-17 of its closed form
-_SERIES_ENDS = tuple(sp.Rational(k, 20) for k in range(12, 1, -1))
-
-
-def _taylor(kernel: Kernel) -> tuple[sp.Expr, list] | None:
-    """(q_s, [a_k]) with w = sum a_k q^k on [0, q_s) to below 1e-18, or None (rational first piece, no series).
-
-    Near q = 0 the closed forms of M(q)/q^2 and of q f' - f are differences of O(1) terms (for the cosine
-    kernel, sin(pi q/2)/q^2 against q^-1): they lose about log10(1/q^4) digits. The series are exact term
-    by term (module docstring of :mod:`kernelsym.analysis.companions`): with c = 4 pi sigma_3 and
-    T0 = dphi/dh(0), f = c sum a_k q^(k+1)/(k+3), phi = -T0 + c sum a_k q^(k+2)/((k+2)(k+3)),
-    dphi/dh = T0 - c sum a_k q^(k+2)/(k+2), q f' - f = c sum k a_k q^(k+1)/(k+3).
-    """
-    first = kernel.pieces[0]
-    soft = companions(kernel).softening
-    if all(_rational_over_q(e) for e in (first.expr, soft[0].potential, soft[0].force)):
-        return None
-    try:
-        with time_limit(SYMPY_SECONDS):
-            series = sp.series(first.expr, q, 0, SERIES_TERMS + 1).removeO()
-            coeffs = [series.coeff(q, k) for k in range(SERIES_TERMS + 1)]
-    except (OutOfTime, NotImplementedError, ValueError, TypeError):
-        return None
-    if any(not is_finite_number(a) for a in coeffs):
-        return None
-    series = _series_columns(kernel, coeffs)
-    exact = _first_columns(kernel)
-    for end in _SERIES_ENDS:
-        if end < first.hi and _series_error(series, exact, end) <= 1e-17:
-            return end, coeffs
-    return None
-
-
-def _series_error(series: dict, exact: dict, end: sp.Expr) -> float:
-    """The largest relative difference between each series and its closed form at q = end (30 digits)."""
-    worst = 0.0
-    with mpmath.workdps(30):
-        x = mpmath.mpf(sp.N(end, 35))
-        for name, poly in series.items():
-            a = sp.lambdify(q, poly, "mpmath")(x)
-            b = sp.lambdify(q, exact[name], "mpmath")(x)
-            worst = max(worst, float(abs(a - b) / abs(b)) if b != 0 else float(abs(a)))
-    return worst
-
-
-def _first_columns(kernel: Kernel) -> dict:
-    """Every function's closed form on the first piece."""
-    p, soft = kernel.pieces[0], companions(kernel).softening[0]
-    return {"w": p.expr, "dw": sp.diff(p.expr, q), "d2w": sp.diff(p.expr, q, 2), "phi": soft.potential,
-            "force": soft.force, "dphidh": soft.dphidh, "gsoft": soft.gsoft, "drag": q**2 * p.expr}
-
-
-def _series_columns(kernel: Kernel, coeffs: list) -> dict:
-    c = companions(kernel)
-    rho = 4 * sp.pi * c.sigma_3
-    t0 = c.dphidh_at_0
-    n = range(len(coeffs))
-    return {
-        "w": sum(coeffs[k] * q**k for k in n),
-        "dw": sum(k * coeffs[k] * q**(k - 1) for k in n if k),
-        "d2w": sum(k * (k - 1) * coeffs[k] * q**(k - 2) for k in n if k > 1),
-        "phi": -t0 + rho * sum(coeffs[k] * q**(k + 2) / ((k + 2) * (k + 3)) for k in n),
-        "force": rho * sum(coeffs[k] * q**(k + 1) / (k + 3) for k in n),
-        "dphidh": t0 - rho * sum(coeffs[k] * q**(k + 2) / (k + 2) for k in n),
-        "gsoft": rho * sum(k * coeffs[k] * q**(k + 1) / (k + 3) for k in n),
-        "drag": sum(coeffs[k] * q**(k + 2) for k in n),
-    }
-
-
-def _float_horner(poly: sp.Expr) -> sp.Expr:
-    """A polynomial with exact constant coefficients in Horner form, coefficients as 40-digit Floats;
-    in q^2 when only even powers (after the lowest) appear."""
-    coeffs = [sp.Float(sp.N(a, 40), 40) for a in reversed(sp.Poly(sp.expand(poly), q).all_coeffs())]
-    nonzero = [i for i, a in enumerate(coeffs) if not a.is_zero]
+def _polynomial(coeffs: list, x: sp.Expr = q) -> sp.Expr:
+    """sum coeffs[k] x^k (ascending; mpf or exact) in Horner form with 40-digit Float coefficients, unevaluated;
+    in x^2 when only every other power (after the lowest) appears. ``x`` may be an unevaluated q - R."""
+    cs = [sp.Float(sp.N(c, 40) if isinstance(c, sp.Basic) else str(c), 40) for c in coeffs]
+    nonzero = [i for i, c in enumerate(cs) if not c.is_zero]
     if not nonzero:
         return sp.Integer(0)
-    low = nonzero[0]
+    low, top = nonzero[0], nonzero[-1]
     step = 2 if all((i - low) % 2 == 0 for i in nonzero) else 1
-    var = sp.Pow(q, 2, evaluate=False) if step == 2 else q
-    body = coeffs[low::step]
+    var = sp.Pow(x, 2, evaluate=False) if step == 2 else x
+    body = cs[low:top + 1:step]
     expr = body[-1]
-    for coeff in reversed(body[:-1]):
+    for c in reversed(body[:-1]):
         product = sp.Mul(var, expr, evaluate=False)
-        expr = product if coeff.is_zero else sp.Add(coeff, product, evaluate=False)
-    return expr if low == 0 else sp.Mul(sp.Pow(q, low, evaluate=False) if low > 1 else q, expr, evaluate=False)
+        expr = product if c.is_zero else sp.Add(c, product, evaluate=False)
+    if low == 0:
+        return expr
+    return sp.Mul(sp.Pow(x, low, evaluate=False) if low > 1 else x, expr, evaluate=False)
+
+
+def _near_support(point: sp.Expr, terms: dict, support: sp.Expr) -> sp.Expr:
+    """point + sum_j poly_j(q - R) / q^j, unevaluated (see :func:`kernelsym.export.series.at_support`)."""
+    shift = sp.Add(q, -support, evaluate=False)
+    parts = [] if point == 0 else [point]
+    for j, coeffs in sorted(terms.items()):
+        poly = _polynomial(coeffs, shift)
+        parts.append(poly if j == 0 else sp.Mul(poly, sp.Pow(q, -j, evaluate=False), evaluate=False))
+    return parts[0] if len(parts) == 1 else sp.Add(*parts, evaluate=False)
 
 
 @cache
 def functions(kernel: Kernel) -> dict[str, Function]:
     """Every exported function of ``kernel`` by name (see the module docstring).
 
-    Where the first piece is not a rational function, every function starts with its Taylor polynomial
-    on [0, q_s) (:func:`_taylor`), so that nothing loses digits as q -> 0.
+    Where the softening is not a rational function, every function starts with its Taylor polynomial on
+    [0, q_s) and the softening ends with the point mass plus polynomials in q - R on [q_e, R)
+    (:mod:`kernelsym.export.series`), so that nothing loses digits at either end.
 
     Raises
     ------
@@ -283,13 +227,18 @@ def functions(kernel: Kernel) -> dict[str, Function]:
                "dphidh": [p.dphidh for p in soft], "gsoft": [p.gsoft for p in soft],
                "drag": [q**2 * e for e in shapes]}
     outside = {"phi": BEYOND.potential, "force": BEYOND.force, "dphidh": BEYOND.dphidh, "gsoft": BEYOND.gsoft}
-    out = {n: _function(n, kernel, columns[n], outside.get(n, sp.Integer(0))) for n in NAMES}
-    taylor = _taylor(kernel)
-    if taylor is None:
-        return out
-    end, coeffs = taylor
-    series = _series_columns(kernel, coeffs)
-    return {n: Function(n, ((end, _float_horner(series[n])), *f.pieces), f.beyond, None) for n, f in out.items()}
+    start = series.at_zero(kernel)
+    out = {n: _function(n, kernel, columns[n], outside.get(n, sp.Integer(0)), zero=start is None) for n in NAMES}
+    if start is not None:
+        end, polys = start
+        out = {n: Function(n, ((end, _polynomial(polys[n])), *f.pieces), f.beyond, None) for n, f in out.items()}
+    edge = series.at_support(kernel, start[0] if start else sp.Integer(0))
+    if edge is not None:
+        q_e, parts = edge
+        near = {n: _near_support(*parts[n], kernel.support) for n in parts}
+        out = {n: Function(n, (*f.pieces[:-1], (q_e, f.pieces[-1][1]), (kernel.support, near.get(n, f.pieces[-1][1]))),
+                           f.beyond, f.at_zero) for n, f in out.items()}
+    return out
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,157 @@
+"""Taylor polynomials of the exported functions at q = 0 and at q = R, for kernels with transcendental pieces.
+
+Where a piece is not a rational function (Cosine, 1/X,2, Gaussian), the closed forms of the softening are
+differences of O(1) terms at both ends: near 0, M(q)/q^2 is sin(pi q/2)/q^2 against 1/q (for the Cosine);
+near R, dphi/dh = T(q) -> 0 is a difference of cosines or logs. Both ends get polynomials instead, derived
+term by term from the Taylor series of w (exact by SymPy, then :data:`DPS` digits; this is code generation).
+With c = 4 pi sigma_3 and T0 = dphi/dh(0), at q = 0 (w = sum a_k q^k):
+
+.. math:: f = c \\sum \\frac{a_k q^{k+1}}{k+3}, \\quad \\phi = -T_0 + c \\sum \\frac{a_k q^{k+2}}{(k+2)(k+3)},
+          \\quad \\frac{\\partial\\phi}{\\partial h} = T_0 - c \\sum \\frac{a_k q^{k+2}}{k+2},
+          \\quad q f' - f = c \\sum \\frac{k a_k q^{k+1}}{k+3};
+
+at q = R (u = q - R, w = sum b_k u^k) the mass outside q, E = -c \\int_0^u (R + v)^2 w dv, and
+T = -c \\int_0^u (R + v) w dv are polynomials in u, and f = 1/q^2 - E/q^2, phi = -1/q + E/q - T,
+dphi/dh = T, q f' - f = -3/q^2 + c q w + 3E/q^2. Each end is used as far as every one of its polynomials
+agrees with its closed form to 1e-17 (checked at 30 digits at the end point, where the truncation is worst).
+"""
+
+from __future__ import annotations
+
+import mpmath
+import sympy as sp
+
+from kernelsym.analysis.companions import companions
+from kernelsym.kernel import Kernel
+from kernelsym.symbols import q
+
+#: terms of each Taylor series
+TERMS = 40
+#: digits of the series coefficients
+DPS = 50
+#: agreement with the closed form required at the end of a series' interval
+TOLERANCE = 1e-17
+#: candidate ends of the series at 0 (largest first), in units of h
+STARTS = tuple(sp.Rational(k, 20) for k in range(12, 1, -1))
+#: candidate starts of the series at R, as R (1 - k/20), k = 6 .. 1
+EDGE_FRACTIONS = tuple(sp.Rational(k, 20) for k in range(6, 0, -1))
+
+
+def _coefficients(expr: sp.Expr, at: sp.Expr) -> list | None:
+    """Taylor coefficients (mpf, ascending) of ``expr`` about q = ``at`` by mpmath at :data:`DPS` digits;
+    None where mpmath cannot evaluate it. (SymPy's ``series`` takes seconds for 40 terms; the coefficients
+    are checked anyway: a series is used only where it agrees with the closed form, :func:`_agrees`.)"""
+    f = sp.lambdify(q, expr, "mpmath")
+    with mpmath.workdps(DPS):
+        try:
+            coeffs = mpmath.taylor(f, mpmath.mpf(sp.N(at, DPS + 10)), TERMS)
+        except (ArithmeticError, ValueError, TypeError, ZeroDivisionError):
+            return None
+        if any(not mpmath.isfinite(c) or isinstance(c, mpmath.mpc) for c in coeffs):
+            return None
+        return [mpmath.mpf(c) for c in coeffs]
+
+
+def _times_linear(coeffs: list, r, power: int) -> list:
+    """The coefficients of (r + u)^power * sum c_k u^k."""
+    out = list(coeffs)
+    for _ in range(power):
+        out = [r * a + (out[k - 1] if k else 0) for k, a in enumerate(out)] + [out[-1]]
+    return out
+
+
+def _integral(coeffs: list) -> list:
+    """The coefficients of \\int_0^u sum c_k v^k dv."""
+    return [mpmath.mpf(0)] + [a / (k + 1) for k, a in enumerate(coeffs)]
+
+
+def at_zero(kernel: Kernel) -> tuple[sp.Expr, dict] | None:
+    """(q_s, name -> coefficient list in q) on [0, q_s), or None (rational first piece, or no series)."""
+    from kernelsym.export.forms import rational_over_q
+
+    first, soft = kernel.pieces[0], companions(kernel).softening[0]
+    if all(rational_over_q(e) for e in (first.expr, soft.potential, soft.force)):
+        return None
+    a = _coefficients(first.expr, sp.Integer(0))
+    if a is None:
+        return None
+    c = companions(kernel)
+    with mpmath.workdps(DPS):
+        rho = mpmath.mpf(sp.N(4 * sp.pi * c.sigma_3, DPS))
+        t0 = mpmath.mpf(sp.N(c.dphidh_at_0, DPS))
+        n = len(a)
+        zero = mpmath.mpf(0)
+        polys = {
+            "w": a, "dw": [k * a[k] for k in range(1, n)], "d2w": [k * (k - 1) * a[k] for k in range(2, n)],
+            "drag": [zero, zero, *a],
+            "force": [zero] + [rho * a[k] / (k + 3) for k in range(n)],
+            "phi": [-t0, zero] + [rho * a[k] / ((k + 2) * (k + 3)) for k in range(n)],
+            "dphidh": [t0, zero] + [-rho * a[k] / (k + 2) for k in range(n)],
+            "gsoft": [zero] + [rho * k * a[k] / (k + 3) for k in range(n)],
+        }
+    closed = _closed(kernel, 0)
+    for end in STARTS:
+        if end < first.hi and _agrees(closed, {k: (lambda x, p=p: mpmath.polyval(p[::-1], x)) for k, p in
+                                               polys.items()}, end):
+            return end, polys
+    return None
+
+
+def at_support(kernel: Kernel, after: sp.Expr) -> tuple[sp.Expr, dict] | None:
+    """(q_e, name -> (poly in u, power of 1/q, point-mass part)) on [q_e, R) for phi, force, dphidh, gsoft.
+
+    Each function is ``point + sum_j polys[j] / q^j``, the polynomials in u = q - R; None when the last
+    piece is rational (the factored forms are exact enough there) or has no series.
+    """
+    from kernelsym.export.forms import rational_over_q
+
+    last, soft = kernel.pieces[-1], companions(kernel).softening[-1]
+    if not kernel.compact or all(rational_over_q(e) for e in (soft.dphidh, soft.potential)):
+        return None
+    R = kernel.support
+    b = _coefficients(last.expr, R)
+    if b is None:
+        return None
+    with mpmath.workdps(DPS):
+        r = mpmath.mpf(sp.N(R, DPS))
+        rho = mpmath.mpf(sp.N(4 * sp.pi * companions(kernel).sigma_3, DPS))
+        mass = [-rho * x for x in _integral(_times_linear(b, r, 2))]
+        tail = [-rho * x for x in _integral(_times_linear(b, r, 1))]
+        bulk = [rho * x for x in _times_linear(b, r, 1)]
+        parts = {"phi": (-1 / q, {1: mass, 0: [-x for x in tail]}), "force": (1 / q**2, {2: [-x for x in mass]}),
+                 "dphidh": (sp.Integer(0), {0: tail}), "gsoft": (-3 / q**2, {0: bulk, 2: [3 * x for x in mass]})}
+
+    def evaluate(point, terms):
+        outer = sp.lambdify(q, point, "mpmath")
+
+        def f(x):
+            return outer(x) + sum(mpmath.polyval(p[::-1], x - r) / x**j for j, p in terms.items())
+        return f
+
+    closed = _closed(kernel, -1)
+    for k in EDGE_FRACTIONS:
+        q_e = R - R * k
+        if q_e <= max(last.lo, after):
+            continue
+        if _agrees({n: closed[n] for n in parts}, {n: evaluate(*parts[n]) for n in parts}, q_e):
+            return q_e, parts
+    return None
+
+
+def _closed(kernel: Kernel, index: int) -> dict:
+    """mpmath callables of every function's closed form on piece ``index``."""
+    p, soft = kernel.pieces[index], companions(kernel).softening[index]
+    exprs = {"w": p.expr, "dw": sp.diff(p.expr, q), "d2w": sp.diff(p.expr, q, 2), "phi": soft.potential,
+             "force": soft.force, "dphidh": soft.dphidh, "gsoft": soft.gsoft, "drag": q**2 * p.expr}
+    return {n: sp.lambdify(q, e, "mpmath") for n, e in exprs.items()}
+
+
+def _agrees(closed: dict, series: dict, x: sp.Expr) -> bool:
+    """Every series within :data:`TOLERANCE` (relative) of its closed form at q = x, at 30 digits."""
+    with mpmath.workdps(30):
+        at = mpmath.mpf(sp.N(x, 35))
+        for name, f in series.items():
+            a, b = f(at), closed[name](at)
+            if abs(a - b) > TOLERANCE * abs(b):
+                return False
+    return True
