@@ -54,7 +54,7 @@ def _accelerations(x0, xi, n, alpha, nk, gamma):
     return a, rho0
 
 
-def _direct_ratio(kernel_id, alpha, dim, n, j, polarisation, eps=1e-7, along=None):
+def _direct_ratio(kernel_id, alpha, dim, n, j, polarisation, eps=1e-7, along=None, gamma=GAMMA):
     """(ratio, |k| d) of the mode k = 2 pi j along / n (``along`` integer, default the x axis)."""
     nk = numeric(catalogue.get(kernel_id), dim)
     axis = np.arange(n, dtype=float)
@@ -63,10 +63,10 @@ def _direct_ratio(kernel_id, alpha, dim, n, j, polarisation, eps=1e-7, along=Non
     kvec = 2 * np.pi * j * along / n
     k = float(np.linalg.norm(kvec))
     mode = np.cos(x0 @ kvec)[:, None] * np.asarray(polarisation, float)[None, :]
-    plus, rho0 = _accelerations(x0, eps * mode, n, alpha, nk, GAMMA)
-    minus, _ = _accelerations(x0, -eps * mode, n, alpha, nk, GAMMA)
+    plus, rho0 = _accelerations(x0, eps * mode, n, alpha, nk, gamma)
+    minus, _ = _accelerations(x0, -eps * mode, n, alpha, nk, gamma)
     omega2 = -np.sum((plus - minus) * mode) / (2 * eps * np.sum(mode**2))
-    c2 = GAMMA * 1.0 / rho0
+    c2 = gamma * 1.0 / rho0
     return omega2 / (c2 * k**2), k
 
 
@@ -95,6 +95,13 @@ def test_2d_3d_longitudinal_and_transverse_match_direct(kernel_id, alpha, dim, n
     res = dispersion(catalogue.get(kernel_id), alpha, dim, GAMMA, k_d=[k])
     assert abs(res.ratio[0] - longitudinal) < 1e-7
     assert abs(res.transverse[0] - transverse) < 1e-7
+
+
+@pytest.mark.parametrize("gamma", [1.1, 5 / 3, 3.0])
+def test_other_gammas_match_direct(gamma):
+    """gamma enters through c^2 and the (gamma - 2) term: above gamma = 2 that term turns stabilising."""
+    direct, k = _direct_ratio("thrice", 1.3, 1, 32, 15, [1.0], gamma=gamma)
+    assert abs(dispersion(catalogue.get("thrice"), 1.3, 1, gamma, k_d=[k]).ratio[0] - direct) < 1e-7
 
 
 def test_2d_diagonal_direction_matches_direct():
