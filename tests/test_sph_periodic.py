@@ -142,6 +142,9 @@ def test_cli_wave_and_pairing(capsys):
     (["pairing", "--noise", "2"], "noise"),
     (["pairing", "--t-end", "-1"], "t_end"),
     (["wave", "b-spline", "quartic"], "one kernel"),
+    (["pairing", "--seed", "-3"], "seed"),
+    (["pairing", "--particles", "7"], "particles"),
+    (["wave", "--periods", "0"], "periods"),
 ])
 def test_cli_bad_input(argv, needle, capsys):
     code, out, err = _sph(argv, capsys)

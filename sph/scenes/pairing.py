@@ -31,8 +31,8 @@ def scaled(params: dict) -> dict:
     for key in ("t_end", "courant"):
         if not (isinstance(full[key], (int, float)) and math.isfinite(full[key]) and full[key] > 0):
             raise KernelError(f"{key} must be a positive number, got {full[key]!r}")
-    if not isinstance(full["seed"], (int, np.integer)) or isinstance(full["seed"], bool):
-        raise KernelError(f"seed must be an integer, got {full['seed']!r}")
+    if not isinstance(full["seed"], (int, np.integer)) or isinstance(full["seed"], bool) or full["seed"] < 0:
+        raise KernelError(f"seed must be an integer >= 0, got {full['seed']!r}")
     return full
 
 
