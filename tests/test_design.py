@@ -290,7 +290,7 @@ def test_report_file_places_the_designed_kernel_and_says_how_it_was_designed(wen
     tex = (out / "report.tex").read_text()
     # like any user kernel: Table 1, sigma_d, moments, properties, criteria (and the tables added since)
     assert tex.count(r"Wendland-type l1 \textit{(user)}") >= 5
-    table1 = tex[tex.index(r"\section{Table 1"):]
+    table1 = tex[tex.index(r"\label{sec:table1}"):]
     assert r"Wendland-type l1 \textit{(user)}" in table1[:table1.index(r"\section", 10)]
     section = tex[tex.index(r"\section{Designed kernels}"):]
     assert r"\item[family]" in section and r"\item[search]" in section and "8 of 8 starts agreed" in section
