@@ -248,6 +248,13 @@ BAD = [
       "--out", "/nonexistent-dir/k.toml"], "does not exist"),
     (["--family", "(1-q/2)**3*(1+b*q**2)", "--support", "2", "--params", "b", "--bounds", "b=-1:1",
       "--require", "positive,moment2=0"], "infeasible constraints"),
+    (["--family", "__import__('os').system('echo hi') + b", "--support", "2", "--params", "b"],
+     "attribute access '.system'"),
+    (["--family", "b*q", "--support", "2", "--params", "os.system"], "'os.system' is not allowed"),
+    (["--family", "(1-q/2)**3*(1+b*q**2)", "--support", "2", "--params", "b", "--bounds", "b=__import__('os'):1"],
+     "unknown function '__import__'"),
+    (["--family", "(1-q/2)**3*(1+b*q**2)", "--support", "2", "--params", "b", "--bounds", "b=0:1",
+      "--objective", "l1.real"], "attribute access '.real'"),
 ]
 
 
