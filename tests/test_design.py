@@ -344,3 +344,13 @@ def test_piecewise_cubic_with_c2_and_criterion2_is_the_b_spline_exactly():
     assert res.kernel.pieces == normalised(catalogue.get("b-spline"), 1).pieces  # M4, exactly
     assert res.objective == criteria(catalogue.get("b-spline")).l1
     assert res.search.starts == 0 and res.search.method.startswith("none")
+
+
+def test_fourier_nonnegative_1d_stops_at_the_analytic_limit_b_one_quarter():
+    """At large k the 1D transform is 2 [w'''(0) - w'''(2) cos 2k] / k^4 + O(k^-6) (integration by parts; w, w',
+    w'' vanish at q = 2 and w' at 0): w'''(0) = 6 - 9b and w'''(2-) = -3(1 + b), so W_hat >= 0 needs
+    6 - 9b >= 3 + 3b, i.e. b <= 1/4."""
+    res = design(WENDLAND, "2", "b", bounds="b=-2:2", require=["fourier-nonnegative=1"], name="ft1")
+    assert 0.249 < float(res.values[b]) <= 0.25
+    assert fourier_sign(res.kernel, 1)["nonnegative"] is True
+    assert res.checks[-1]["holds"] and res.margin > 0  # the sampled constraint needed a floor to pass the check
