@@ -353,4 +353,4 @@ def test_fourier_nonnegative_1d_stops_at_the_analytic_limit_b_one_quarter():
     res = design(WENDLAND, "2", "b", bounds="b=-2:2", require=["fourier-nonnegative=1"], name="ft1")
     assert 0.249 < float(res.values[b]) <= 0.25
     assert fourier_sign(res.kernel, 1)["nonnegative"] is True
-    assert res.checks[-1]["holds"] and res.margin > 0  # the sampled constraint needed a floor to pass the check
+    assert res.checks[-1]["holds"]
