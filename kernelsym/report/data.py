@@ -354,7 +354,8 @@ def conventions(entries: list[dict], grid: dict | None, shocktube: dict | None, 
         out.append({"topic": "instability", "text": (
             "A run is unstable when the solver stops it (a non-finite value, rho <= 0, e <= 0 or a particle past the "
             "fixed ghosts). Evidence that does not hang on the time step is measured in every run: the rms velocity "
-            "where the exact gas is still at rest (x < x_head - 3h and x > x_s + 3h), the relative change of the total "
+            "where the exact gas is still at rest (x < x_h - 3h and x > x_s + 3h, x_h the rarefaction head), the "
+            "relative change of the total "
             "energy (the ghosts' heat counted) and the error of each undisturbed state's density.")})
     return out
 
