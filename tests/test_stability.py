@@ -127,3 +127,15 @@ def test_quadric_2_is_stable_at_the_paper_dt_only_and_the_table_says_so(capsys):
     b = next(line for line in lines if line.startswith("b-spline"))
     assert " - *" in q2 and "0.2366" in q2 and "*" not in b
     assert any(line.startswith("* stable above its first unstable C") for line in lines)
+
+
+def test_the_placement_reaches_every_run(monkeypatch):
+    seen = []
+
+    def fake(kernel, courant, dt, steps, particles, placement="cell"):
+        seen.append(placement)
+        return {"courant": courant, "dt": dt, "steps": steps, "status": "ok", "failure": None, "L1_density": 0.01}
+
+    monkeypatch.setattr(stability, "_run", fake)
+    data = stability.stability(["b-spline"], grid=(0.1, 0.2), placement="liu")
+    assert data["placement"] == "liu" and seen and set(seen) == {"liu"}

@@ -209,3 +209,12 @@ def test_region_orders_and_local_orders_from_exact_power_laws():
     e = [2 * n**-1.0 + 1e-4 for n in ns]
     assert series["local_order"] == pytest.approx([math.log(e[k] / e[k + 1]) / math.log(2) for k in (0, 1)])
     assert series["local_order"][1] < series["local_order"][0]  # the stall shows in the local order
+
+
+def test_sweep_runs_take_the_placement():
+    """--placement liu reaches every run: the paper's layout gives the B-spline 9.564e-3 (cell: 9.858e-3)."""
+    [task] = sweep.plan(["b-spline"], (400,), placement="liu")
+    row = sweep.run_task(task)
+    assert row["placement"] == "liu" and row["L1_density"] == pytest.approx(9.564e-3, abs=5e-6)
+    assert row["L1_volume_density"] > row["L1_density"]  # measured 1.088e-2: the sparse right state weighs more
+    assert sum(row["regions"].values()) == pytest.approx(row["L1_density"], rel=1e-12)

@@ -36,7 +36,8 @@ def _human(data: dict) -> str:
                      f"{r['criterion2']['dw0']:.4g}"])
     head = ["kernel", "max stable C", "first unstable C", "failure there", "stable above edge", "FT >= 0", "w'(0+)"]
     lines = [table(rows, head),
-             f"(C = c_max dt / h, c_max = {data['c_max']:.4f}; t = {data['t_end']:g}, N = {data['particles']}; "
+             f"(C = c_max dt / h, c_max = {data['c_max']:.4f}; t = {data['t_end']:g}, N = {data['particles']}, "
+             f"placement {data.get('placement', 'cell')}; "
              f"'-' = none on the grid {data['grid'][0]:g}-{data['grid'][-1]:g}; the scene's own dt, "
              f"C = {data['scene_courant']:.4f}, is run too)"]
     if any(not r.get("one_stable_interval", True) for r in data["kernels"]):
