@@ -33,6 +33,8 @@ LOOSE = {"inverse-x-2": 5e-13}
 
 
 def _grid(kernel) -> list[float]:
+    if not kernel.compact:
+        return [0.0, 1e-3, 0.1, 0.3, 0.59, 0.61, 1.0, 2.0, 3.5, 6.0]
     r = float(kernel.support)
     knots = [float(k) for k in kernel.knots]
     points = [0.0, 1e-3, *(r * i / 37 for i in range(1, 37)), *knots, *(k * (1 - 1e-9) for k in knots),
@@ -194,13 +196,12 @@ def test_c_header_compiles_without_warnings_and_agrees(kernel, tmp_path):
     out = _run([cc, "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-O2", "driver.c", "-o", "driver",
                 "-lm"], tmp_path)
     assert out == ""
-    grid = _grid(kernel) if kernel.compact else [0.0, 1e-3, 0.1, 0.5, 1.0, 2.0, 3.5, 6.0]
+    grid = _grid(kernel)
     lines = _run(["./driver"], tmp_path, _stdin(grid)).splitlines()
     cols = list(zip(*[[float(v) for v in line.split()] for line in lines[:-1]], strict=True))
     got = {"w": cols[0], "dw": cols[1], "d2w": cols[2], "phi": cols[3], "force": cols[4], "dphidh": cols[5]}
-    if kernel.compact:
-        worst = _compare(kernel, got, got)
-        assert worst <= LOOSE.get(kernel.id, RTOL)
+    worst = _compare(kernel, got, got)
+    assert worst <= LOOSE.get(kernel.id, RTOL)
     consts = [float(v) for v in lines[-1].split()]
     assert consts[0] == (float(kernel.support) if kernel.compact else float("inf"))
     c = companions(kernel)

@@ -51,7 +51,7 @@ from kernelsym.analysis.exact import (
     time_limit,
     value_at,
 )
-from kernelsym.analysis.integrals import power_integral
+from kernelsym.analysis.integrals import _antiderivatives, _power_times_function, power_integral
 from kernelsym.analysis.normalise import normalisation_status
 from kernelsym.errors import KernelError
 from kernelsym.kernel import Kernel
@@ -122,18 +122,32 @@ class Companions:
 # -- exact antiderivatives, piece by piece ---------------------------------------------------------
 
 def _antiderivative(f: sp.Expr) -> sp.Expr:
-    """An antiderivative in q of ``f``: ``Poly`` for polynomials, else SymPy within its time budget."""
+    """An antiderivative in q of ``f``, term by term: ``Poly`` for the polynomial part, q^n g(a q + b)
+    (g = exp, sin, cos, sinh, cosh) by parts as :mod:`~kernelsym.analysis.integrals` does, the rest by SymPy
+    within its time budget."""
     f = sp.expand(f)
-    if f.is_polynomial(q):
-        return sp.Poly(f, q).integrate().as_expr()
-    try:
-        with time_limit(SYMPY_SECONDS):
-            result = sp.integrate(f, q)
-    except OutOfTime:
-        result = None
-    if result is None or result.has(sp.Integral):
-        raise KernelError(f"no closed form for the antiderivative of {f}: the softening is not available")
-    return result
+    terms = sp.Add.make_args(f)
+    poly = sp.Add(*[t for t in terms if t.is_polynomial(q)])
+    total = sp.Poly(poly, q).integrate().as_expr() if poly != 0 else sp.Integer(0)
+    for term in terms:
+        if term.is_polynomial(q):
+            continue
+        c, g = constant_factor(term)
+        simple = _power_times_function(g)
+        if simple:
+            n, fn = simple
+            F = _antiderivatives(fn, n + 1)
+            total += c * sum((-1)**j * sp.ff(n, j) * q**(n - j) * F[j] for j in range(n + 1))
+            continue
+        try:
+            with time_limit(SYMPY_SECONDS):
+                result = sp.integrate(g, q)
+        except OutOfTime:
+            result = None
+        if result is None or result.has(sp.Integral):
+            raise KernelError(f"no closed form for the antiderivative of {g}: the softening is not available")
+        total += c * result
+    return total
 
 
 def _at(expr: sp.Expr, point: sp.Expr, side: str) -> sp.Expr:

@@ -177,7 +177,7 @@ def _function(name: str, kernel: Kernel, exprs, beyond, zero: bool = True) -> Fu
 def _polynomial(coeffs: list, x: sp.Expr = q) -> sp.Expr:
     """sum coeffs[k] x^k (ascending; mpf or exact) in Horner form with 40-digit Float coefficients, unevaluated;
     in x^2 when only every other power (after the lowest) appears. ``x`` may be an unevaluated q - R."""
-    cs = [sp.Float(sp.N(c, 40) if isinstance(c, sp.Basic) else str(c), 40) for c in coeffs]
+    cs = [sp.Float(sp.N(c, 40) if isinstance(c, sp.Basic) else c, 40) for c in coeffs]
     nonzero = [i for i, c in enumerate(cs) if not c.is_zero]
     if not nonzero:
         return sp.Integer(0)

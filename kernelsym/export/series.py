@@ -49,7 +49,9 @@ def _coefficients(expr: sp.Expr, at: sp.Expr) -> list | None:
             return None
         if any(not mpmath.isfinite(c) or isinstance(c, mpmath.mpc) for c in coeffs):
             return None
-        return [mpmath.mpf(c) for c in coeffs]
+        top = max(abs(c) for c in coeffs)
+        # numerical differentiation leaves ~1e-70 where a coefficient is 0 (odd terms of an even w): drop it
+        return [mpmath.mpf(0) if abs(c) <= mpmath.mpf(10) ** (10 - DPS) * top else mpmath.mpf(c) for c in coeffs]
 
 
 def _times_linear(coeffs: list, r, power: int) -> list:
