@@ -109,3 +109,20 @@ def test_the_kernel_specific_template_has_no_slices_and_no_array_library_calls()
     assert {c for c in calls if c.startswith("np.")} == {"np.uint64"}
     functions = [n.name for n in tree.body if isinstance(n, ast.FunctionDef)]
     assert functions == ["density_block", "force_block"]
+
+
+def test_the_compiled_entry_points_are_keyed_by_every_solver_source():
+    """numba re-validates a cached function by its own file only: the time loop and the driver are closures over
+    a digest of every solver file they inline (editing neighbours.py recompiles them)."""
+    import hashlib
+
+    from sph.solver.integrate import advancer
+
+    folder = Path(passes.__file__).parent
+    expected = hashlib.sha256(b"".join((folder / name).read_bytes() for name in
+                                       ("passes.py", "neighbours.py", "eos.py", "integrate.py"))).hexdigest()
+    assert passes.sources_digest() == expected
+    for parallel in (False, True):
+        for entry in (advancer(parallel), passes.driver(parallel)):
+            cells = [c.cell_contents for c in entry.py_func.__closure__]
+            assert sorted(map(repr, cells)) == sorted([repr(parallel), repr(expected)])

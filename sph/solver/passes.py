@@ -28,7 +28,9 @@ wide as the widest neighbour range needs, and replaced by wider ones when the pa
 
 from __future__ import annotations
 
+import hashlib
 from functools import cache
+from pathlib import Path
 
 import numpy as np
 from numba import njit, prange, types
@@ -155,20 +157,39 @@ def derivatives_parallel(density_block, force_block, x, v, e, m, rho, rho_fixed,
     return pairs, widest
 
 
-def _call_serial(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, end, buf, lo, hi, h, reach,
+SOURCES = ("passes.py", "neighbours.py", "eos.py", "integrate.py")
+"""The solver files whose code the compiled entry points (:func:`driver`, the time loop) inline or call."""
+
+
+@cache
+def sources_digest() -> str:
+    """SHA-256 of :data:`SOURCES`: part of the numba cache key of the compiled entry points.
+
+    numba invalidates a cached function only when its own file changes; the entry points here inline
+    code from the other solver files, so they are built as closures over this digest (numba keys a
+    cached closure by its cell contents too): editing any of those files recompiles them.
+    """
+    digest = hashlib.sha256()
+    for name in SOURCES:
+        digest.update(Path(__file__).with_name(name).read_bytes())
+    return digest.hexdigest()
+
+
+def _entry(parallel: bool, digest: str):
+    """The Python-callable evaluation, keyed by ``parallel`` and ``digest`` (see :func:`sources_digest`)."""
+    def evaluate(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, end, buf, lo, hi, h, reach,
                  gamma, alpha, beta):
-    return derivatives_serial(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, end, buf, lo, hi,
-                              h, reach, gamma, alpha, beta)
+        if digest is None or parallel:
+            return derivatives_parallel(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, end, buf,
+                                        lo, hi, h, reach, gamma, alpha, beta)
+        return derivatives_serial(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, end, buf, lo,
+                                  hi, h, reach, gamma, alpha, beta)
 
-
-def _call_parallel(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, end, buf, lo, hi, h, reach,
-                   gamma, alpha, beta):
-    return derivatives_parallel(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, end, buf, lo,
-                                hi, h, reach, gamma, alpha, beta)
+    return evaluate
 
 
 @cache
 def driver(parallel: bool):
     """:func:`derivatives_serial` or :func:`derivatives_parallel` callable from Python with the block functions
     as arguments (typed :data:`DERIVATIVES`: compiled, or loaded from the cache, on first use, once for all kernels)."""
-    return njit(DERIVATIVES, cache=True, error_model="numpy")(_call_parallel if parallel else _call_serial)
+    return njit(DERIVATIVES, cache=True, error_model="numpy")(_entry(parallel, sources_digest()))
