@@ -392,6 +392,7 @@ def test_rerun_into_the_same_folder_removes_the_reports_own_stale_files(tmp_path
     (tmp_path.parent / "outside.txt").write_text("keep")
     files = make_report([catalogue.get("b-spline")], [], tmp_path, pdf=False, figures=False, warn=lambda x: None)
     assert not stale.exists() and not (tmp_path / "report.pdf").exists()
+    assert not (tmp_path / "figures").exists()  # emptied by the removal
     assert (tmp_path / "mine.txt").exists() and (tmp_path.parent / "outside.txt").exists()
     assert sorted(files.data["manifest"]["removed"]) == ["figures/map-gone.png", "report.pdf"]
     assert manifest.read(tmp_path) == ["report.json", "report.tex"] == files.data["manifest"]["files"]

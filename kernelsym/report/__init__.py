@@ -329,5 +329,8 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
     write_atomic(json_path, dumps(data))
     for path in removed:
         path.unlink()
+    for folder in sorted({p.parent for p in removed} - {out_dir.resolve()}, reverse=True):
+        if not any(folder.iterdir()):  # a figures/ folder the report emptied goes too
+            folder.rmdir()
     write_atomic(out_dir / manifest.NAME, manifest.text(files))
     return ReportFiles(out_dir, tex_path, json_path, pdf_path, pdf_message, data)
