@@ -105,7 +105,9 @@ def provenance(fam, reqs, bounds, objective_name, g, cand, values, objective: fl
         ("parameters", "; ".join(parts)),
         ("constraints", ", ".join(r.name for r in reqs)),
         ("objective", f"{objective_name} = {objective:.6e} on {grid_text} (u/d in [0, 0.5], alpha in [0.8, 1.5])"),
-        ("search", f"{cand.result.method}; {cand.result.agreed} of {cand.result.starts} starts agreed"),
+        ("search", f"{cand.result.method}; {cand.result.agreed} of {cand.result.starts} starts agreed"
+                   + (f"; searched again with a floor {cand.margin:g} on the sampled inequalities to pass the exact "
+                      "check" if cand.margin else "")),
     )
 
 
