@@ -12,6 +12,7 @@ from kernelsym import catalogue
 from kernelsym.cli import main
 from kernelsym.report import claims, make_report, pdf, render
 from kernelsym.report import data as D
+from systools import require
 
 GOLDEN = Path(__file__).parent / "golden" / "report_small.tex"
 SMALL = ["report", "b-spline", "quadric-1", "--shocktube", "b-spline", "--particles", "400", "--no-pdf",
@@ -289,6 +290,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
 
 
 def test_pdf_compiles_with_figures_and_counts_pages(tmp_path, monkeypatch):
+    require("latexmk", "pdflatex")
     files = make_report([catalogue.get("b-spline")], [catalogue.get("b-spline")], tmp_path, warn=lambda x: None)
     assert files.pdf == tmp_path / "report.pdf" and files.data["output"]["errors"] == []
     names = set(files.data["figures"]["files"])
@@ -329,6 +331,7 @@ def test_prose_typesets_the_datas_notation():
 
 
 def test_latex_errors_are_parsed_and_no_pdf_is_left(tmp_path):
+    require("latexmk", "pdflatex")
     tex = tmp_path / "report.tex"
     tex.write_text("\\documentclass{article}\\begin{document}\n\\undefinedmacro\n\\end{document}\n")
     outcome = pdf.compile_pdf(tex, tmp_path)

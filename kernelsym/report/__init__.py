@@ -101,8 +101,10 @@ def _start_shocktubes(kernels, particles: int, placement: str = "cell"):
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
-    return pool, [pool.submit(D.shock_task, (k, particles, placement)) for k in kernels]
+    from sph.studies.pool import submit_all, worker_init  # Ctrl-C is the parent's: it stops the worker
+
+    pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=worker_init)
+    return pool, submit_all(pool, D.shock_task, [(k, particles, placement) for k in kernels])
 
 
 def _shocktubes(st: _Stages, kernels, particles: int, started, placement: str = "cell") -> tuple[list[dict], list]:
@@ -271,6 +273,13 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
         if stability_figure:  # the chart and its PNG twin belong to this run's manifest
             written += sorted((out_dir / "figures").glob(Path(stability_figure).stem + ".*"))
         runs, results = _shocktubes(st, shock_kernels, particles, started, placement) if shock_kernels else ([], [])
+    except BaseException:  # Ctrl-C, SIGTERM: stop the worker now instead of waiting for its runs
+        if started:
+            from sph.studies.pool import stop
+
+            stop(started[0])
+            started = None
+        raise
     finally:
         if started:
             started[0].shutdown(wait=True, cancel_futures=True)

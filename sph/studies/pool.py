@@ -12,12 +12,20 @@ never stops the others.
   warms the cache once, in this process, before the pool starts.
 * ``scheduler="host:port"``: a Dask distributed cluster (``dask.distributed`` imported here,
   lazily; it is the optional ``dask`` extra).
+
+Interruption (:func:`process_pool`): workers ignore SIGINT, so Ctrl-C (sent to the whole process
+group) reaches only the parent, which cancels the queued tasks and terminates the running workers
+instead of waiting for them (``concurrent.futures`` on Python < 3.14 has no public way to stop a
+running worker: this is done by hand through the executor's process table), so no worker is
+orphaned and none prints a traceback.
 """
 
 from __future__ import annotations
 
 import os
+import signal
 from collections.abc import Callable, Sequence
+from contextlib import contextmanager
 
 from kernelsym.errors import KernelError
 
@@ -80,13 +88,81 @@ def _serial(fn, tasks, on_result, on_error, order) -> list:
     return results
 
 
-def _processes(fn, tasks, workers, on_result, on_error, order) -> list:
+def worker_init() -> None:
+    """In each worker: Ctrl-C is the parent's to handle (it stops the workers); SIGTERM kills quietly."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+@contextmanager
+def workers_ignore_sigint():
+    """Start worker processes inside this block: they inherit SIGINT ignored from their very first instruction.
+
+    (An ignored signal stays ignored across ``exec``, and Python then installs no handler of its own, so a
+    Ctrl-C during a worker's start-up cannot print its traceback.) The parent ignores SIGINT only while
+    the block runs (the submissions: milliseconds; a Ctrl-C in them is lost, so the block stays short).
+    Outside the main thread (where signals cannot be set) it does nothing.
+    """
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def submit_all(pool, fn, items) -> list:
+    """``[pool.submit(fn, item) for item in items]``, the workers started with SIGINT ignored."""
+    with workers_ignore_sigint():
+        return [pool.submit(fn, item) for item in items]
+
+
+def stop(pool) -> None:
+    """Cancel ``pool``'s queued tasks and terminate its running workers now (then reap them)."""
+    table = dict(getattr(pool, "_processes", None) or {})
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in table.values():
+        if process.is_alive():
+            process.terminate()
+    for process in table.values():
+        process.join(5)
+        if process.is_alive():
+            process.kill()
+            process.join(1)
+
+
+@contextmanager
+def process_pool(workers: int):
+    """A ``spawn`` :class:`~concurrent.futures.ProcessPoolExecutor` of ``workers`` that stops at once on an error.
+
+    Normal exit waits for the workers; an exception (Ctrl-C, SIGTERM raised as an exception, a
+    failure) cancels the queued tasks and terminates the running ones (:func:`stop`).
+    """
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import ProcessPoolExecutor
+
+    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=worker_init)
+    try:
+        yield pool
+    except BaseException:
+        stop(pool)
+        raise
+    pool.shutdown(wait=True)
+
+
+def _processes(fn, tasks, workers, on_result, on_error, order) -> list:
+    from concurrent.futures import as_completed
+
+    from kernelsym.progress import say
 
     results = [None] * len(tasks)
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(fn, tasks[i]): i for i in order}
+    say(f"running {len(tasks)} tasks on {workers} worker processes")
+    with process_pool(workers) as pool:
+        futures = dict(zip(submit_all(pool, fn, [tasks[i] for i in order]), order, strict=True))
         for future in as_completed(futures):
             i = futures[future]
             _finish(results, i, future.result, tasks[i], on_result, on_error)
