@@ -61,11 +61,20 @@ def _support_value(support) -> sp.Expr:
     return value
 
 
+#: wall-clock budget for splitting w into pieces (nested Abs/Min/Max multiply the branches)
+PIECES_SECONDS = 5.0
+
+
 def _knots(w: sp.Expr, support: sp.Expr) -> list[sp.Expr]:
     """The breakpoints of the conditions in ``w`` that fall strictly inside (0, R)."""
     knots = set()
     for rel in w.atoms(sp.core.relational.Relational):
-        for root in sp.solve(sp.Eq(rel.lhs, rel.rhs), q):
+        try:
+            roots = sp.solve(sp.Eq(rel.lhs, rel.rhs), q)
+        except NotImplementedError:
+            raise KernelError(f"the condition {sp.sstr(rel)} cannot be solved for q exactly: write its breakpoint "
+                              "as a number (e.g. q < 0.739085 instead of q < cos(q))") from None
+        for root in roots:
             if root.is_real and root.is_positive and bool(root < support):
                 knots.add(sp.nsimplify(root))
     return sorted(knots, key=lambda k: float(k))
@@ -133,6 +142,14 @@ class Kernel:
             names = ", ".join(sorted(str(s) for s in extra))
             raise KernelError(f"kernel {self.id!r} uses symbols other than q: {names}")
         value = self.pieces[0].expr.subs(q, 0)
+        if value is sp.nan:  # 0/0, e.g. sin(q)/q: the limit q -> 0+ decides
+            from kernelsym.parse.timelimit import OutOfTime, time_limit
+
+            try:
+                with time_limit(PIECES_SECONDS):
+                    value = sp.limit(self.pieces[0].expr, q, 0, "+")
+            except (OutOfTime, NotImplementedError, ValueError):
+                value = sp.nan
         if not (value.is_finite and value.is_extended_real):
             raise KernelError(f"kernel {self.id!r} is not defined at q = 0 (w(0) = {value}): "
                               "it must be finite and real")
@@ -158,7 +175,21 @@ class Kernel:
 
     @cached_property
     def pieces(self) -> tuple[Piece, ...]:
-        """The smooth pieces covering [0, R), in order; adjacent equal pieces merged."""
+        """The smooth pieces covering [0, R), in order; adjacent equal pieces merged.
+
+        Raises KernelError when the split takes over PIECES_SECONDS (e.g. eight nested Abs: 2^8 branches).
+        """
+        from kernelsym.parse.timelimit import OutOfTime, time_limit
+
+        try:
+            with time_limit(PIECES_SECONDS):
+                return self._split()
+        except OutOfTime:
+            raise KernelError(f"kernel {self.id!r}: splitting w into smooth pieces took over {PIECES_SECONDS:g} s "
+                              "(nested Abs, Min or Max multiply the branches): write w as a Piecewise of its "
+                              "pieces") from None
+
+    def _split(self) -> tuple[Piece, ...]:
         w = sp.piecewise_fold(self.w.rewrite(sp.Piecewise))
         edges = [sp.Integer(0), *_knots(w, self.support), self.support]
         pieces: list[Piece] = []

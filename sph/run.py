@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kernelsym.errors import KernelError
-from kernelsym.progress import waiting
+from kernelsym.progress import say, waiting
+from sph import limits
 from sph.exact import norms
 from sph.scenes import shocktube as scene
 from sph.solver.backends import BACKENDS, Physics, make
@@ -130,6 +131,10 @@ def run_shocktube(kernel, *, particles: int = 400, h: float | None = None, dt: f
     t0 = time.perf_counter()
     nk = numeric(kernel, 1)
     cut = cut_radius(nk, cutoff)
+    est = limits.check(params, cut, backend, window, steps)  # sizes and ranges refused before anything is allocated
+    if est["seconds"] > 10:
+        say(f"shock tube {kernel.id}: {steps} steps of about {est['pairs']:.3g} pairs, roughly "
+            f"{est['seconds']:.0f} s (estimate)")
     physics = Physics(params["h"], cut * params["h"], params["gamma"], float(visc_alpha), float(visc_beta))
     threads = _threads(threads, params["particles"])
     return _run(kernel, nk, cut, physics, params, steps, backend, window, threads, t0)

@@ -276,12 +276,44 @@ def test_slow_sympy_evaluation_hits_the_time_limit(monkeypatch):
     assert parse_expression("1 - q") == 1 - q
 
 
-def test_parsing_works_outside_the_main_thread():
+def test_parsing_works_outside_the_main_thread_and_says_the_limit_is_off(monkeypatch):
+    import warnings
+
+    from kernelsym.parse import timelimit
+
+    monkeypatch.setitem(timelimit._state, "warned", False)
     results = []
-    thread = threading.Thread(target=lambda: results.append(parse_expression("Piecewise((1 - q, q < 1), (0, True))")))
-    thread.start()
-    thread.join()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        thread = threading.Thread(
+            target=lambda: results.append(parse_expression("Piecewise((1 - q, q < 1), (0, True))")))
+        thread.start()
+        thread.join()
     assert results == [sp.Piecewise((1 - q, q < 1), (0, True))]
+    said = [w for w in caught if issubclass(w.category, timelimit.TimeLimitWarning)]
+    assert len(said) == 1 and "not enforced outside the main thread" in str(said[0].message)
+
+
+def test_time_limits_nest_and_the_outer_one_wins():
+    import time
+
+    from kernelsym.parse.timelimit import OutOfTime, time_limit
+
+    inner_fired, t0 = [], time.monotonic()
+    with pytest.raises(OutOfTime):
+        with time_limit(0.6):
+            while True:  # a fallback loop: each inner limit ends in OutOfTime, caught, and the work goes on
+                try:
+                    with time_limit(0.2):
+                        while True:
+                            pass
+                except OutOfTime:
+                    inner_fired.append(time.monotonic() - t0)
+    took = time.monotonic() - t0
+    assert 0.55 < took < 2.0 and len(inner_fired) >= 2  # inner limits fired, then the outer one ended it all
+    import signal
+
+    assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
 
 
 # --- parse_support -------------------------------------------------------------------------------

@@ -116,15 +116,35 @@ class Analysis:
         return self.normalisations[dim].sigma
 
 
+#: wall-clock budget of the whole exact analysis of one kernel (its SymPy calls have their own, shorter ones)
+ANALYSIS_SECONDS = 15.0
+
+
 @cache
 def analyse(kernel: Kernel) -> Analysis:
     """Normalisation in 1-3 D, moments, Eq. (3) and (8), derivatives, continuity and sign of ``kernel``.
 
+    The whole analysis runs under :data:`ANALYSIS_SECONDS` (:class:`~kernelsym.parse.timelimit.time_limit`;
+    outside the main thread of a POSIX process it runs unlimited, with a warning).
+
     Raises
     ------
     KernelError
-        When w is not normalisable in 1D (e.g. 1/(1 + q) on infinite support).
+        When w is not normalisable in 1D (e.g. 1/(1 + q) on infinite support), is degenerate
+        (:mod:`kernelsym.analysis.degenerate`), or its analysis takes over ANALYSIS_SECONDS.
     """
+    from kernelsym.analysis.exact import OutOfTime, time_limit
+    from kernelsym.errors import KernelError
+
+    try:
+        with time_limit(ANALYSIS_SECONDS):
+            return _analyse(kernel)
+    except OutOfTime:
+        raise KernelError(f"kernel {kernel.id!r}: the exact analysis did not finish within {ANALYSIS_SECONDS:g} s "
+                          "(w is too complex for SymPy): simplify w, or split it into a Piecewise") from None
+
+
+def _analyse(kernel: Kernel) -> Analysis:
     norms = {d: normalisation_status(kernel, d) for d in (1, 2, 3)}
     s1 = sigma(kernel, 1)
     pieces = tuple(Piece(p.lo, p.hi, s1 * p.expr) for p in kernel.pieces)

@@ -113,7 +113,8 @@ def _rule(kernel: Kernel, k_max: float) -> tuple[np.ndarray, np.ndarray]:
         for a, b in zip(cuts[:-1], cuts[1:], strict=True):
             qj = (a + b) / 2 + (b - a) / 2 * x
             nodes.append(qj)
-            weights.append((b - a) / 2 * c * np.broadcast_to(f(qj), qj.shape))
+            values = np.asarray(np.broadcast_to(f(qj), qj.shape), dtype=float)  # a constant 2**64 is a Python int
+            weights.append((b - a) / 2 * c * values)
     nodes, weights = np.concatenate(nodes), np.concatenate(weights)
     if not np.all(np.isfinite(weights)):
         raise KernelError(f"kernel {kernel.id!r}: w is not finite on its support, so it has no Fourier transform")

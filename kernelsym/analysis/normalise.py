@@ -96,8 +96,15 @@ def _not_real(integral: sp.Expr) -> bool:
 def normalisation_status(kernel: Kernel, dim: int = 1) -> Normalisation:
     """Eq. (1) in ``dim`` D without raising: a :class:`Normalisation` that says why when it fails.
 
-    A w that is not real somewhere on [0, R) (:func:`complex_point`) is refused before integrating.
+    A degenerate w (:func:`kernelsym.analysis.degenerate.degeneracy`: poles, singularities, values beyond
+    double precision, a tail that is not absolutely integrable) and a w that is not real somewhere on
+    [0, R) (:func:`complex_point`) are refused before integrating.
     """
+    from kernelsym.analysis.degenerate import degeneracy
+
+    bad = degeneracy(kernel)
+    if bad is not None:
+        return Normalisation(dim, sp.nan, None, bad)
     where = complex_point(kernel)
     if where is not None:
         reason = f"w(q) is not real at q = {where:g} (a root or log of a negative number?): it must be real on [0, R)"
@@ -124,7 +131,9 @@ def normalisation(kernel: Kernel, dim: int = 1) -> sp.Expr:
     """
     status = normalisation_status(kernel, dim)
     if status.reason:
-        raise KernelError(f"kernel {kernel.id!r}: {status.reason}; w must be integrable with a non-zero integral")
+        tail = "" if status.reason.startswith(("w has", "w is", "w(q)", "w cannot")) else \
+            "; w must be integrable with a non-zero integral"
+        raise KernelError(f"kernel {kernel.id!r}: {status.reason}{tail}")
     return status.integral
 
 

@@ -34,11 +34,18 @@ def _numbers(text: str, option: str, count: int, example: str) -> list[float]:
     return values
 
 
+MAX_ALPHA = 100.0  # h/d beyond this is no SPH lattice (the sums then take ~alpha R terms each)
+
+
 def parse_at(text: str) -> tuple[float, float]:
     """``U,ALPHA`` -> (u/d, alpha), alpha > 0."""
     u, alpha = _numbers(text, "--at", 2, "0.25,1.2")
-    if alpha <= 0:
-        raise KernelError(f"--at {text!r}: alpha = h/d must be positive")
+    if not 0 <= u <= 1:
+        raise KernelError(f"--at {text!r}: u/d must be in [0, 1] (M and N are periodic in u/d with period 1, and the "
+                          "paper's range is [0, 0.5])")
+    if not 0 < alpha <= MAX_ALPHA:
+        raise KernelError(f"--at {text!r}: alpha = h/d must be in (0, {MAX_ALPHA:g}] (the paper's range is "
+                          "[0.8, 1.5]; the lattice sums grow with alpha)")
     return u, alpha
 
 

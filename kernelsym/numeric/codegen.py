@@ -56,6 +56,8 @@ from kernelsym.symbols import q
 __all__ = ["NumericKernel", "cache_dir", "generate_source", "numeric"]
 
 _NAMES = ("w", "dw", "d2w")
+#: wall-clock budget of generating one module (the exact sigma_d, derivatives and printing); catalogue kernels take < 1 s
+GENERATE_SECONDS = 20.0
 
 
 @dataclass(frozen=True)
@@ -445,7 +447,14 @@ def _module(kernel: Kernel, dim: int) -> tuple[Path, str]:
     found = _indexed(index, kernel, dim)
     if found is not None:
         return found
-    source = generate_source(kernel, dim)
+    from kernelsym.parse.timelimit import OutOfTime, time_limit
+
+    try:
+        with time_limit(GENERATE_SECONDS):
+            source = generate_source(kernel, dim)
+    except OutOfTime:
+        raise KernelError(f"kernel {kernel.id!r}: generating its numeric code (w, w', w'' printed piece by piece) took "
+                          f"over {GENERATE_SECONDS:g} s: simplify w") from None
     path = cache_dir() / f"{_module_name(kernel.id, dim, digest(source))}.py"
     write_generated(path, source)
     index.parent.mkdir(exist_ok=True)

@@ -84,10 +84,38 @@ def _options(args) -> dict:
     lo, hi = args.window
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise UsageError(f"--window needs two finite numbers LO < HI, got {lo} {hi}")
-    return {"particles": args.particles, "h": args.h, "dt": args.dt, "steps": args.steps, "t_end": args.t_end,
+    dt, steps = end_time_steps(args)
+    return {"particles": args.particles, "h": args.h, "dt": dt, "steps": steps, "t_end": args.t_end,
             "visc_alpha": args.visc_alpha, "visc_beta": args.visc_beta, "boundary": args.boundary,
             "placement": args.placement, "backend": args.backend, "cutoff": args.cutoff, "window": (lo, hi),
             "threads": args.threads}
+
+
+def end_time_steps(args) -> tuple[float | None, int | None]:
+    """(dt, steps) that end the run at --t-end exactly, when --steps is not given.
+
+    The scene's dt (0.003 x 400/N) is shortened to t_end / ceil(t_end / dt) where it does not divide
+    t_end (N = 5: dt = 0.24 > t_end = 0.15 would otherwise end at t = 0.24); a --dt given that does not
+    divide --t-end is refused (the run would end elsewhere).
+    """
+    if args.steps is not None:
+        return args.dt, args.steps
+    from sph.scenes.shocktube import scaled
+
+    t_end = args.t_end
+    if not (math.isfinite(t_end) and t_end > 0):
+        raise UsageError(f"--t-end must be a positive number, got {t_end:g}")
+    dt = args.dt if args.dt is not None else scaled({"particles": args.particles, "h": args.h})["dt"]
+    if not (math.isfinite(dt) and dt > 0):
+        raise UsageError(f"--dt must be a positive number, got {dt:g}")
+    n = t_end / dt
+    if abs(n - round(n)) <= 1e-9 * max(n, 1.0) and round(n) >= 1:
+        return args.dt, None
+    if args.dt is not None:
+        raise UsageError(f"--dt {dt:g} does not divide --t-end {t_end:g} ({n:.4g} steps): give --steps S, or a dt "
+                         f"that divides it, e.g. --dt {t_end / max(1, math.ceil(n)):.6g}")
+    steps = max(1, math.ceil(n))
+    return t_end / steps, steps
 
 
 def _num(value, fmt=".3e") -> str:
