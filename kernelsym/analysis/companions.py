@@ -139,6 +139,10 @@ def _antiderivative(f: sp.Expr) -> sp.Expr:
             F = _antiderivatives(fn, n + 1)
             total += c * sum((-1)**j * sp.ff(n, j) * q**(n - j) * F[j] for j in range(n + 1))
             continue
+        gauss = _power_times_gaussian(g)
+        if gauss:
+            total += c * _gaussian_antiderivative(*gauss)
+            continue
         try:
             with time_limit(SYMPY_SECONDS):
                 result = sp.integrate(g, q)
@@ -148,6 +152,32 @@ def _antiderivative(f: sp.Expr) -> sp.Expr:
             raise KernelError(f"no closed form for the antiderivative of {g}: the softening is not available")
         total += c * result
     return total
+
+
+def _power_times_gaussian(g: sp.Expr) -> tuple[int, sp.Expr] | None:
+    """(n, a) when g = q^n exp(a q^2) with a < 0 a constant; else None."""
+    n, rest = 0, []
+    for factor in sp.Mul.make_args(g):
+        base, exponent = factor.as_base_exp()
+        if base == q and exponent.is_Integer and exponent > 0:
+            n += int(exponent)
+        else:
+            rest.append(factor)
+    if len(rest) != 1 or not isinstance(rest[0], sp.exp):
+        return None
+    a = sp.expand(rest[0].args[0] / q**2)
+    return (n, a) if not a.has(q) and a.is_negative else None
+
+
+def _gaussian_antiderivative(n: int, a: sp.Expr) -> sp.Expr:
+    """\\int q^n exp(a q^2) dq (a < 0): erf for n = 0, exp / (2a) for n = 1, then by parts
+    (\\int q^n e = q^(n-1) e / (2a) - (n-1)/(2a) \\int q^(n-2) e)."""
+    e = sp.exp(a * q**2)
+    if n == 0:
+        return sp.sqrt(sp.pi) / (2 * sp.sqrt(-a)) * sp.erf(sp.sqrt(-a) * q)
+    if n == 1:
+        return e / (2 * a)
+    return q**(n - 1) * e / (2 * a) - sp.Rational(n - 1) / (2 * a) * _gaussian_antiderivative(n - 2, a)
 
 
 def _at(expr: sp.Expr, point: sp.Expr, side: str) -> sp.Expr:
