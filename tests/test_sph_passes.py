@@ -112,8 +112,8 @@ def test_the_kernel_specific_template_has_no_slices_and_no_array_library_calls()
 
 
 def test_the_compiled_entry_points_are_keyed_by_every_solver_source():
-    """numba re-validates a cached function by its own file only: the time loop and the driver are closures over
-    a digest of every solver file they inline (editing neighbours.py recompiles them)."""
+    """numba re-validates a cached function by its own file only: the time loop and the driver carry a digest of
+    every solver file they inline in their cache name (editing neighbours.py recompiles them)."""
     import hashlib
 
     from sph.solver.integrate import advancer
@@ -124,5 +124,6 @@ def test_the_compiled_entry_points_are_keyed_by_every_solver_source():
     assert passes.sources_digest() == expected
     for parallel in (False, True):
         for entry in (advancer(parallel), passes.driver(parallel)):
-            cells = [c.cell_contents for c in entry.py_func.__closure__]
-            assert sorted(map(repr, cells)) == sorted([repr(parallel), repr(expected)])
+            assert entry.py_func.__qualname__.endswith("_" + expected[:16])
+            assert entry._cache._impl._filename_base.startswith(entry.py_func.__module__.split(".")[-1] + "."
+                                                                + entry.py_func.__qualname__)

@@ -214,7 +214,6 @@ WIDEN = -1
 """``code`` of :func:`advance_serial` when the work buffers must be widened before it can go on."""
 
 
-@njit(inline="always")
 def advance_serial(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, vh, eh, ids, end, buf,
                    order, tmp, lo, hi, h, reach, gamma, alpha, beta, dt, steps, state):
     """The leapfrog of the module docstring, all in compiled code (one thread), until ``steps`` steps are done.
@@ -257,7 +256,6 @@ def advance_serial(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de
         phase = 2
 
 
-@njit(inline="always")
 def advance_parallel(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, vh, eh, ids, end, buf,
                      order, tmp, lo, hi, h, reach, gamma, alpha, beta, dt, steps, state):
     """:func:`advance_serial` with every pass over the threads (the same steps, bit-identical results)."""
@@ -299,24 +297,11 @@ ADVANCE = types.Tuple((_I8, _I8, STATE))(
 """The signature of :func:`advance_serial` / :func:`advance_parallel`."""
 
 
-def _entry(parallel: bool, digest: str):
-    """The time loop as a closure over ``parallel`` and the solver's sources digest
-    (:func:`sph.solver.passes.sources_digest`), so that numba's cache key covers every file it inlines."""
-    def advance(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, vh, eh, ids, end, buf, order,
-                tmp, lo, hi, h, reach, gamma, alpha, beta, dt, steps, state):
-        if digest is None or parallel:
-            return advance_parallel(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, vh, eh, ids,
-                                    end, buf, order, tmp, lo, hi, h, reach, gamma, alpha, beta, dt, steps, state)
-        return advance_serial(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, vh, eh, ids, end,
-                              buf, order, tmp, lo, hi, h, reach, gamma, alpha, beta, dt, steps, state)
-
-    return advance
-
-
 @cache
 def advancer(parallel: bool):
     """The compiled time loop (:data:`ADVANCE`; compiled, or loaded from numba's cache, on first use)."""
-    return njit(ADVANCE, cache=True, error_model="numpy")(_entry(parallel, passes.sources_digest()))
+    fn = advance_parallel if parallel else advance_serial
+    return njit(ADVANCE, cache=True, error_model="numpy")(passes.keyed(fn, passes.sources_digest()))
 
 
 def integrate(p: Particles, derivatives, dt: float, steps: int, parallel: bool = False) -> Outcome:

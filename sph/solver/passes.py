@@ -31,6 +31,7 @@ from __future__ import annotations
 import hashlib
 from functools import cache
 from pathlib import Path
+from types import FunctionType
 
 import numpy as np
 from numba import njit, prange, types
@@ -163,11 +164,11 @@ SOURCES = ("passes.py", "neighbours.py", "eos.py", "integrate.py")
 
 @cache
 def sources_digest() -> str:
-    """SHA-256 of :data:`SOURCES`: part of the numba cache key of the compiled entry points.
+    """SHA-256 of :data:`SOURCES`: part of the numba cache name of the compiled entry points.
 
-    numba invalidates a cached function only when its own file changes; the entry points here inline
-    code from the other solver files, so they are built as closures over this digest (numba keys a
-    cached closure by its cell contents too): editing any of those files recompiles them.
+    numba re-validates a cached function by its own file only; the entry points here inline code
+    from the other solver files, so their cache is named after this digest too (:func:`keyed`):
+    editing any of those files recompiles them.
     """
     digest = hashlib.sha256()
     for name in SOURCES:
@@ -175,21 +176,30 @@ def sources_digest() -> str:
     return digest.hexdigest()
 
 
-def _entry(parallel: bool, digest: str):
-    """The Python-callable evaluation, keyed by ``parallel`` and ``digest`` (see :func:`sources_digest`)."""
-    def evaluate(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, end, buf, lo, hi, h, reach,
-                 gamma, alpha, beta):
-        if digest is None or parallel:
-            return derivatives_parallel(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, end, buf,
-                                        lo, hi, h, reach, gamma, alpha, beta)
-        return derivatives_serial(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, end, buf, lo,
-                                  hi, h, reach, gamma, alpha, beta)
+def keyed(fn, digest: str):
+    """A copy of the Python function ``fn`` whose qualified name ends in ``digest``: numba names the
+    cache index of a function after its qualified name, so a new digest is a new cache entry."""
+    copy = FunctionType(fn.__code__, fn.__globals__, fn.__name__, fn.__defaults__, fn.__closure__)
+    copy.__qualname__ = f"{fn.__qualname__}_{digest[:16]}"
+    copy.__module__, copy.__doc__ = fn.__module__, fn.__doc__
+    return copy
 
-    return evaluate
+
+def _call_serial(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, end, buf, lo, hi, h, reach,
+                 gamma, alpha, beta):
+    return derivatives_serial(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, end, buf, lo, hi,
+                              h, reach, gamma, alpha, beta)
+
+
+def _call_parallel(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, end, buf, lo, hi, h, reach,
+                   gamma, alpha, beta):
+    return derivatives_parallel(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c, end, buf, lo,
+                                hi, h, reach, gamma, alpha, beta)
 
 
 @cache
 def driver(parallel: bool):
     """:func:`derivatives_serial` or :func:`derivatives_parallel` callable from Python with the block functions
     as arguments (typed :data:`DERIVATIVES`: compiled, or loaded from the cache, on first use, once for all kernels)."""
-    return njit(DERIVATIVES, cache=True, error_model="numpy")(_entry(parallel, sources_digest()))
+    return njit(DERIVATIVES, cache=True, error_model="numpy")(
+        keyed(_call_parallel if parallel else _call_serial, sources_digest()))
