@@ -262,6 +262,20 @@ def test_deterministic_and_says_what_generated_it(fmt):
     assert "w(q) = Piecewise((3*q**3/4 - 3*q**2/2 + 1, q < 1), ((2 - q)**3/4, q < 2), (0, True))" in head
 
 
+def test_hostile_names_stay_inside_comments_and_literals(tmp_path):
+    """A name with a C comment end, quotes and non-ASCII letters still gives a header and a module that compile."""
+    kernel = Kernel.from_expression("Piecewise(((1 - q)**3, q < 1), (0, True))", 1, name="odd */ 'name' é")
+    (tmp_path / "kernel.h").write_text(export(kernel, "c"))
+    (tmp_path / "driver.c").write_text(_C_DRIVER)
+    _run([require("cc", "gcc", "clang"), "-std=c99", "-Wall", "-Wextra", "-Werror", "driver.c", "-o", "driver",
+          "-lm"], tmp_path)
+    text = export(kernel, "phantom")
+    assert " character(len=13), public :: kernelname = 'odd */ name ?'" in text.splitlines()
+    (tmp_path / "physcon.f90").write_text("module physcon\n real, parameter :: pi = 3.14159265358979324\nend module\n")
+    (tmp_path / "kernel.f90").write_text(text)
+    _run([require("gfortran"), "-fdefault-real-8", "-c", "physcon.f90", "kernel.f90"], tmp_path)
+
+
 def test_infinite_support_refused_for_phantom():
     with pytest.raises(KernelError, match="infinite support.*radkern"):
         export(catalogue.get("gaussian"), "phantom")

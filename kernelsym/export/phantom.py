@@ -99,7 +99,8 @@ def render(kernel: Kernel, header: list[str]) -> str:
                           "(export it with --format c or python, or truncate it with --expr ... --support R)")
     f = functions(kernel)
     c = constants(kernel)
-    name = _comment(kernel.name).replace("'", "")[:60] or kernel.id
+    # ASCII only: Fortran counts a character literal's length in bytes
+    name = _comment(kernel.name).encode("ascii", "replace").decode().replace("'", "")[:60] or kernel.id
     if c.sigma_drag is None or c.viscosity_factor is None or c.hfact3 is None:
         raise KernelError(f"kernel {kernel.id!r}: {next(iter(constants_reasons(kernel)), 'a constant is undefined')}")
     params = [
