@@ -50,7 +50,8 @@ def render(kernel: Kernel, header: list[str]) -> str:
     f = functions(kernel)
     c = constants(kernel)
     guard = _guard(kernel)
-    lines = ["/*", *[f" * {h}".replace("*/", "* /").rstrip() for h in header], " */", f"#ifndef {guard}", f"#define {guard}", "",
+    comment = [f" * {h}".replace("*/", "* /").rstrip() for h in header]
+    lines = ["/*", *comment, " */", f"#ifndef {guard}", f"#define {guard}", "",
              "#include <math.h>", "",
              f"#define KERNEL_SUPPORT {'INFINITY' if not kernel.compact else literal(c.support)}"]
     for d in (1, 2, 3):
