@@ -127,3 +127,24 @@ def test_the_compiled_entry_points_are_keyed_by_every_solver_source():
             assert entry.py_func.__qualname__.endswith("_" + expected[:16])
             assert entry._cache._impl._filename_base.startswith(entry.py_func.__module__.split(".")[-1] + "."
                                                                 + entry.py_func.__qualname__)
+
+
+@pytest.mark.parametrize(("kernel", "steps"), [("b-spline", 50), ("quadric-2", 60)])
+def test_the_compiled_loop_in_chunks_of_one_step_changes_nothing(monkeypatch, kernel, steps):
+    """The loop returns to Python every CHUNK particle-steps (signals); one step per call gives the same bits,
+    the same pair count, impulse, heat and failure (quadric-2 leaves through the ghosts at step 51)."""
+    from sph.solver import backends
+
+    nk = numeric(catalogue.get(kernel), 1)
+    params = scene.scaled({"particles": 400})
+    cut = cut_radius(nk)
+    physics = Physics(params["h"], cut * params["h"], params["gamma"], 1.0, 1.0)
+    runs = []
+    for chunk in (backends.CHUNK, 1):
+        monkeypatch.setattr(backends, "CHUNK", chunk)
+        p = scene.init_particles(params, cut)
+        runs.append((p, integrate(p, make("numba", nk, physics, p.x.size), params["dt"], steps)))
+    (p1, o1), (p2, o2) = runs
+    assert o1 == o2 and (o1.failure is None) == (kernel == "b-spline")
+    for name in ("x", "v", "e", "rho", "a", "de"):
+        assert np.array_equal(getattr(p1, name), getattr(p2, name)), name

@@ -18,6 +18,8 @@ import numpy as np
 from kernelsym.errors import KernelError
 
 BACKENDS = ("numba", "reference")
+CHUNK = 2_000_000
+"""Particle-steps per call of the compiled time loop (it returns to Python in between: signals)."""
 
 
 @dataclass(frozen=True)
@@ -91,8 +93,11 @@ class NumbaDerivatives:
     def advance(self, p, dt: float, steps: int):
         """The whole time loop in compiled code (:func:`sph.solver.integrate.advancer`).
 
-        Returns (steps done, pairs, impulse, heat, failing particle or -1, reason code). The loop
-        comes back to Python only to have its buffers widened (then it resumes where it stopped).
+        Returns (steps done, pairs, impulse, heat, failing particle or -1, reason code). The compiled
+        loop comes back to Python to have its buffers widened, and after every :data:`CHUNK`
+        particle-steps (about 0.1-0.2 s), so that Ctrl-C and SIGTERM are handled within a fraction
+        of a second (compiled code does not see signals); it then resumes where it stopped, with the
+        same arithmetic (the results do not depend on the chunks).
         """
         from sph.solver.integrate import WIDEN, advancer
 
@@ -100,16 +105,19 @@ class NumbaDerivatives:
         vh, eh = p.v.copy(), p.e.copy()
         order, tmp = np.empty(2 * (p.hi - p.lo), dtype=np.int64), np.empty(p.hi - p.lo)
         run = advancer(self.parallel)
+        chunk = max(1, CHUNK // max(p.hi - p.lo, 1))
         state = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         while True:
+            target = min(int(steps), int(state[0]) + chunk)
             index, code, state = run(*self.blocks, p.x, p.v, p.e, p.m, p.rho, p.rho_fixed, p.a, p.de, self.P, self.c,
                                      vh, eh, p.ids, self.end, self._buffers(p), order, tmp, p.lo, p.hi, k.h, k.reach,
-                                     k.gamma, k.alpha, k.beta, float(dt), int(steps), state)
-            if code != WIDEN:
+                                     k.gamma, k.alpha, k.beta, float(dt), target, state)
+            if code == WIDEN:
+                self.buffers = self._fresh(p.hi, index)
+                self.widened += 1
+            elif code != 0 or state[0] >= steps:
                 done, pairs, impulse, heat = state[:4]
                 return int(done), int(pairs), impulse, heat, index, code
-            self.buffers = self._fresh(p.hi, index)
-            self.widened += 1
 
 
 def make(name: str, nk, physics: Physics, size: int, parallel: bool = False):

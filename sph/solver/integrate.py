@@ -220,7 +220,8 @@ def advance_serial(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de
 
     ``state`` = (steps done, pairs, impulse, heat, sa, se, phase) carries a run across calls: phase 0
     starts it (the evaluation at t = 0), phase 1 resumes the step after ``done`` steps at its
-    evaluation (after the drift). When the buffers are too narrow for the particles' widest
+    evaluation (after the drift), phase 2 at its start (returned when ``steps`` are done, so that a
+    caller may go on in chunks of steps). When the buffers are too narrow for the particles' widest
     neighbour range the loop stops before evaluating and returns ``code`` = :data:`WIDEN` with
     the widest range in ``index`` and the state to resume from; otherwise (index, code) say how it
     ended (code 0: all steps done; else the failing particle and the reason, :data:`REASONS`).
@@ -231,7 +232,7 @@ def advance_serial(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de
     while True:
         if phase == 2:  # a new step: half kick, drift, sort, ghost check
             if done >= steps:
-                return -1, 0, (float(done), pairs, impulse, heat, sa, se, 0.0)
+                return -1, 0, (float(done), pairs, impulse, heat, sa, se, 2.0)
             sa, se = fixed_sums(m, a, de, lo, hi)
             kick_drift_serial(dt, x, v, e, a, de, vh, eh, lo, hi)
             sort_segment(x, v, e, vh, eh, m, ids, lo, hi, order, tmp)
@@ -264,7 +265,7 @@ def advance_parallel(density_block, force_block, x, v, e, m, rho, rho_fixed, a, 
     while True:
         if phase == 2:  # a new step: half kick, drift, sort, ghost check
             if done >= steps:
-                return -1, 0, (float(done), pairs, impulse, heat, sa, se, 0.0)
+                return -1, 0, (float(done), pairs, impulse, heat, sa, se, 2.0)
             sa, se = fixed_sums(m, a, de, lo, hi)
             kick_drift_parallel(dt, x, v, e, a, de, vh, eh, lo, hi)
             sort_segment(x, v, e, vh, eh, m, ids, lo, hi, order, tmp)
