@@ -52,6 +52,6 @@ def to_npz(table: dict[str, np.ndarray], t: float, kernel: str) -> bytes:
         for name, array in arrays.items():
             info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
             member = io.BytesIO()
-            np.lib.format.write_array(member, np.ascontiguousarray(array), allow_pickle=False)
+            np.lib.format.write_array(member, np.asarray(array, order="C"), allow_pickle=False)
             zf.writestr(info, member.getvalue())
     return buf.getvalue()

@@ -1,0 +1,145 @@
+"""Table-driven: careless and hostile input to every command ends in exit 2 and one `error:` line, in seconds.
+
+Each case runs the CLI in-process (an escaping exception would fail the test; the dispatcher prints
+no traceback) under a wall-clock budget per case. The analysis time limits are lowered here
+(ANALYSIS_SECONDS 3 s, code generation 3 s, the split into pieces 2 s) so that the cases that
+exist to hit them stay fast; their defaults (15, 20, 5 s) are what a user gets.
+"""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from kernelsym.cli import main as ks
+from sph.cli import main as sph
+
+A8 = "Abs(" * 8 + "q" + "-1)" * 8
+SIN98 = "sin(" * 98 + "q" + ")" * 98
+# SymPy gives up on q = cos(q) (NotImplementedError) within about a second here, or the split's limit ends it
+UNSOLVABLE = ("cannot be solved for q exactly", "splitting w into smooth pieces took over")
+
+
+@pytest.fixture(autouse=True)
+def short_limits(monkeypatch):
+    import kernelsym.analysis as A
+    import kernelsym.kernel as K
+    from kernelsym.numeric import codegen
+
+    monkeypatch.setattr(A, "ANALYSIS_SECONDS", 3.0)
+    monkeypatch.setattr(codegen, "GENERATE_SECONDS", 3.0)
+    monkeypatch.setattr(K, "PIECES_SECONDS", 2.0)
+
+
+def _expr(text, support="2", command="analyse"):
+    return (ks, [command, f"--expr={text}", "--support", support])
+
+
+KERNELS = [  # (main, argv, fragment of the error, budget in seconds)
+    (*_expr("exp(exp(exp(q)))", "inf"), "overflows double precision", 15),
+    (*_expr("exp(exp(exp(q)))"), "overflows double precision", 15),
+    (*_expr(A8), "splitting w into smooth pieces took over", 15),
+    (*_expr(SIN98), "did not finish within 3 s", 25),
+    (*_expr(SIN98, command="criteria"), "generating its numeric code", 25),
+    (*_expr("1/(q**64-q-1)"), "pole at q = 1.01098", 15),
+    (*_expr("1/(q**3-q-1)"), "pole at q = 1.32472", 15),
+    (*_expr("1/(q-1)**2"), "pole at q = 1 inside the support", 15),
+    (*_expr("sqrt(1-q)"), "not real or not continuous for q in (1, 2)", 15),
+    (*_expr("sin(q)/q", "inf"), "converges at best conditionally", 15),
+    (*_expr("cos(q)/(1+q)", "inf"), "converges at best conditionally", 15),
+    (*_expr("1/(1+q)", "inf"), "diverges", 15),
+    (*_expr("Max(q, cos(q))"), UNSOLVABLE, 15),
+    (*_expr("Piecewise((1-q, q < cos(q)), (0, True))"), UNSOLVABLE, 15),
+    (*_expr("log(Abs(q-1))"), "singular at q = 1", 15),
+    (*_expr("exp(exp(exp(q)))", "2", "criteria"), "overflows double precision", 15),
+    (sph, ["shocktube", "--expr=1/(q**3-q-1)", "--support", "2"], "pole at q = 1.32472", 15),
+]
+
+SIZES = [
+    (sph, ["shocktube", "--particles", "100000000"], "more than a day", 15),
+    (sph, ["shocktube", "--h", "1e6"], "of memory for", 15),
+    (sph, ["shocktube", "--h", "1e-300"], "no particle has a neighbour", 15),
+    (sph, ["shocktube", "--window", "5", "6"], "must lie inside the domain", 15),
+    (sph, ["shocktube", "--dt", "0.004"], "does not divide --t-end", 15),
+    (sph, ["shocktube", "--particles", "20000", "--backend", "reference"], "N x N pair matrices", 15),
+    (ks, ["criteria", "quartic", "--at", "1e17,1.2"], "u/d must be in [0, 1]", 15),
+    (ks, ["criteria", "quartic", "--at", "0.2,1e9"], "alpha = h/d must be in (0, 100]", 15),
+    (sph, ["sweep", "quartic", "--particles", "7"], "multiple of 5", 15),
+]
+
+OUTPUTS = [
+    (ks, ["analyse", "quartic", "--json", "{tmp}/no/such/dir/x.json"], "does not exist: create it first", 10),
+    (ks, ["analyse", "quartic", "--json", "{tmp}"], "is a folder: give a file name", 10),
+    (ks, ["analyse", "quartic", "--json", "{file}/x.json"], "is not a folder", 10),
+    (ks, ["analyse", "quartic", "--json", "/proc/x.json"], "cannot write into the folder", 10),
+    (ks, ["figures", "quartic", "--out", "{file}"], "is a file: give a folder", 10),
+    (ks, ["figures", "quartic", "--out", "{tmp}/a/b"], "does not exist: create it first", 10),
+    (ks, ["report", "--out", "{file}"], "is a file: give a folder", 10),
+    (sph, ["shocktube", "--plot", "{tmp}/out.xyz"], "must end in .png or .pdf or .svg", 10),
+    (sph, ["shocktube", "--profiles", "{tmp}/p.txt"], "must end in .csv or .npz", 10),
+    (sph, ["sweep", "--out", "{file}"], "is a file: give a folder", 10),
+    (sph, ["stability", "--out", "{tmp}/x/y"], "does not exist", 10),
+]
+
+FILES = [  # kernel files (TOML): the types are checked
+    ('name = "k"\nsupport = 2\nw = "1-q/2"\nnormalise = "false"\n', "'normalise' must be true or false"),
+    ('name = "k"\nsupport = 1e400\nw = "1-q/2"\n', "not a finite number"),
+    ('name = "k"\nid = 5\nsupport = 2\nw = "1-q/2"\n', "'id' must be a string"),
+    ('name = "k\\u0000x"\nsupport = 2\nw = "1-q/2"\n', "control character"),
+    ('name = 3\nsupport = 2\nw = "1-q/2"\n', "'name' must be a string"),
+    ('name = "k"\nsupport = true\nw = "1-q/2"\n', "'support' must be a number"),
+    ('name = "k"\nsupport = 2\nw = "1-q/2"\nreferences = [1]\n', "'references' must be a list of strings"),
+    ('name = "k"\nsupport = 2\n', "missing key 'w'"),
+    (b'name = "k\xe9"\nsupport = 2\nw = "1-q/2"\n', "not UTF-8"),
+    ('name = "k"\nsupport = 2\nw = "1-q/2"\nsupport = 3\n', "not valid TOML"),
+]
+
+
+def _check(main, argv, fragment, budget, capsys):
+    t0 = time.monotonic()
+    code = main(argv)
+    took = time.monotonic() - t0
+    out, err = capsys.readouterr()
+    lines = err.splitlines()
+    assert code == 2, (code, err)
+    assert len(lines) == 1 and lines[0].startswith("error: "), err
+    fragments = fragment if isinstance(fragment, tuple) else (fragment,)
+    assert "Traceback" not in err and any(f in lines[0] for f in fragments), lines[0]
+    assert took < budget, f"took {took:.1f} s (budget {budget} s)"
+
+
+@pytest.mark.parametrize(("main", "argv", "fragment", "budget"), KERNELS + SIZES,
+                         ids=[" ".join(c[1])[:60] for c in KERNELS + SIZES])
+def test_bad_kernels_and_sizes(main, argv, fragment, budget, capsys):
+    _check(main, argv, fragment, budget, capsys)
+
+
+@pytest.mark.parametrize(("main", "argv", "fragment", "budget"), OUTPUTS, ids=[" ".join(c[1]) for c in OUTPUTS])
+def test_bad_output_paths_fail_before_the_work(main, argv, fragment, budget, tmp_path, capsys):
+    (tmp_path / "f").write_text("x")
+    argv = [a.format(tmp=tmp_path, file=tmp_path / "f") for a in argv]
+    _check(main, argv, fragment, budget, capsys)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]  # nothing created, no temporary left
+
+
+@pytest.mark.parametrize(("text", "fragment"), FILES, ids=[f"file{i}" for i in range(len(FILES))])
+def test_kernel_files_are_type_checked(text, fragment, tmp_path, capsys):
+    path = tmp_path / "k.toml"
+    path.write_bytes(text if isinstance(text, bytes) else text.encode("utf-8"))
+    _check(ks, ["analyse", "--file", str(path)], fragment, 10, capsys)
+
+
+def test_closed_pipe_is_quiet(tmp_path):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    code = "import sys; from kernelsym.cli import main; sys.exit(main())"
+    proc = subprocess.Popen([sys.executable, "-c", code, "analyse", "--all", "--json", "-"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env={**os.environ, "PYTHONPATH": str(root)})
+    proc.stdout.close()  # like `| head -1` once head has gone: the first write meets a closed pipe
+    err = proc.stderr.read().decode()
+    assert proc.wait(120) == 141 and err == ""
