@@ -66,6 +66,7 @@ SIZES = [
     (ks, ["criteria", "quartic", "--at", "1e17,1.2"], "u/d must be in [0, 1]", 15),
     (ks, ["criteria", "quartic", "--at", "0.2,1e9"], "alpha = h/d must be in (0, 100]", 15),
     (sph, ["sweep", "quartic", "--particles", "7"], "multiple of 5", 15),
+    (sph, ["sweep", "quartic", "--particles", "400,100000000"], "N = 100000000: this run would take", 15),
 ]
 
 OUTPUTS = [

@@ -95,6 +95,10 @@ def run(args) -> int:
         raise KernelError(f"--particles must be a positive multiple of 5 (4/5 go left), got {args.particles}")
     kernels = report_kernels(args)
     shock = shock_kernels(args.shocktube, kernels)
+    if shock:  # the shock tubes' sizes refused before the analysis starts (sph.limits)
+        from sph.cli.sweep import check_sizes
+
+        check_sizes(shock, [args.particles], [None])
 
     def say(line: str) -> None:
         progress(f"report: {line}")

@@ -192,9 +192,15 @@ def cold_and_warm() -> dict:
 
 def run(repeats: int = 7, evaluations: int = 10**6, naive_budget_s: float = 30.0) -> dict:
     """All the measurements above, as one dict (pinned keys, see the module docstring)."""
+    from kernelsym.progress import say
+
+    say("bench: generated vs hand-written kernels")
     per_kernel = generated_vs_handwritten(evaluations, repeats)
+    say("bench: criteria of the ten Table 1 kernels")
     wall, cpu = criteria_time(repeats)
+    say(f"bench: the naive lambdify baseline (up to {naive_budget_s:g} s)")
     naive = naive_baseline(naive_budget_s)
+    say("bench: cold and warm starts in fresh processes")
     processes = cold_and_warm()
     return {
         "generated_vs_handwritten": max(v["ratio"] for v in per_kernel.values()),

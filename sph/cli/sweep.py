@@ -141,6 +141,23 @@ def write_outputs(data: dict, out: str) -> None:
     charts.convergence(data, out / "convergence.png")
 
 
+def check_sizes(kernels, particles, dts) -> None:
+    """Every planned run's size checked before any starts (:func:`sph.limits.check`), with its estimate."""
+    from sph import limits
+    from sph.scenes.shocktube import PARAMS, scaled
+
+    cuts = {float(k.support) if k.compact else 3.0 for k in kernels}  # 3 h: the default cut-off of infinite kernels
+    for n in particles:
+        for dt in dts:
+            params = scaled({"particles": n, "dt": dt})
+            steps = max(1, round(PARAMS["t_end"] / params["dt"]))
+            for cut in cuts:
+                try:
+                    limits.check(params, cut, steps=steps)
+                except KernelError as exc:
+                    raise KernelError(f"N = {n}{'' if dt is None else f', dt = {dt:g}'}: {exc}") from None
+
+
 def run(args) -> int:
     from sph.scenes.shocktube import scaled
     from sph.studies.sweep import KERNELS, plan, sweep
@@ -154,6 +171,7 @@ def run(args) -> int:
     dts = comma_list(args.dt, "dt", float) if args.dt else [None]
     for dt in dts:
         scaled({"dt": dt})
+    check_sizes(kernels, particles, dts)
     tasks = plan(kernels, particles, dts, args.placement)
     data = sweep(tasks, workers=args.workers, scheduler=args.scheduler, on_result=progress(len(tasks), args.quiet))
     if args.out:

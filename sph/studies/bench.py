@@ -148,7 +148,10 @@ def measure(kernel="b-spline", steps: int = 5, max_particles: int | None = None,
 
     from sph.run import SMALL
 
+    from kernelsym.progress import say
+
     load_before = _load()
+    say("bench: compiling, then the paper scene with numba and with the reference backend")
     compile_s = run_shocktube(kernel, steps=1).to_json()["timing"]["compile_s"]
     numba_paper = _median_run(kernel, repeats)
     reference_paper = _median_run(kernel, repeats, backend="reference")
@@ -157,10 +160,12 @@ def measure(kernel="b-spline", steps: int = 5, max_particles: int | None = None,
     runs = []
     for n in sizes:
         threads = 1 if n < SMALL else most
+        say(f"bench: N = {n} ({steps} steps x {repeats} runs)")
         runs.append(_entry(n, steps, _median_run(kernel, repeats, particles=n, steps=steps), threads))
     parallel = None
     if sizes and most >= 2:
         n = sizes[-1]
+        say(f"bench: N = {n} with 1 and 2 threads")
         one = _median_run(kernel, repeats, particles=n, steps=steps, threads=1)
         two = _median_run(kernel, repeats, particles=n, steps=steps, threads=2)
         parallel = {"particles": n, "steps": steps, "run_s_1_thread": one["run_s"], "run_s_2_threads": two["run_s"],

@@ -80,4 +80,10 @@ def predict(kernels) -> dict:
     """:func:`correlate` over ``kernels`` (ids or Kernels); at least two are needed."""
     if len(kernels) < 2:
         raise KernelError("predict needs at least two kernels to rank")
-    return correlate([kernel_row(k) for k in kernels])
+    from kernelsym.progress import say
+
+    rows = []
+    for i, k in enumerate(kernels, start=1):
+        say(f"predict {i}/{len(kernels)}: {getattr(k, 'id', k)} (criteria and the paper's shock tube)")
+        rows.append(kernel_row(k))
+    return correlate(rows)

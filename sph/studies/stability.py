@@ -133,8 +133,11 @@ def kernel_facts(kernel) -> dict:
 def stability(kernels, grid=GRID, tol: float = TOL, particles: int = 400, placement: str = "cell") -> dict:
     """{"kernels": [scan and kernel_facts of each kernel], "grid", "tol", "t_end", "particles", "placement",
     "c_max", "scene_courant"}."""
+    from kernelsym.progress import say
+
     rows = []
-    for k in kernels:
+    for i, k in enumerate(kernels, start=1):
+        say(f"stability {i}/{len(kernels)}: {getattr(k, 'id', k)} (Courant scan {grid[0]:g}-{grid[-1]:g}, then bisection)")
         s, facts = scan(k, grid, tol, particles, placement=placement), kernel_facts(k)
         head = {key: s.pop(key) for key in ("kernel", "max_stable_courant", "first_unstable_courant", "failure")}
         rows.append({**head, **facts, **s})
