@@ -27,9 +27,9 @@ KERNELS = [M4, catalogue.get("wendland-c4-3d"), catalogue.get("q-spline"), catal
 #: relative tolerance per value against the 30-digit exact value; values within 1e-15 of the function's largest
 #: |value| on the grid count absolutely (at the zeros of dw, gsoft... no relative accuracy exists)
 RTOL, ATOL = 2e-14, 1e-15
-#: 1/X,2 keeps its closed form (logs) between its Taylor series at 0 and at R: the force and potential there
-#: are differences of O(1/q) terms (measured worst 2.7e-13, gsoft at q = 0.76); every other kernel is held to RTOL
-LOOSE = {"inverse-x-2": 5e-13}
+#: per-kernel tolerances where a kernel cannot meet RTOL (none today: the transcendental kernels get Taylor
+#: polynomials at 0, in the middle and at R, see kernelsym/export/series.py)
+LOOSE: dict = {}
 
 
 def _grid(kernel) -> list[float]:

@@ -195,7 +195,8 @@ def _polynomial(coeffs: list, x: sp.Expr = q) -> sp.Expr:
 
 
 def _near_support(point: sp.Expr, terms: dict, support: sp.Expr) -> sp.Expr:
-    """point + sum_j poly_j(q - R) / q^j, unevaluated (see :func:`kernelsym.export.series.at_support`)."""
+    """point + sum_j poly_j(q - R) / q^j, unevaluated (see :func:`kernelsym.export.series.at_support`);
+    also about an interior centre (:func:`kernelsym.export.series.in_middle`)."""
     shift = sp.Add(q, -support, evaluate=False)
     parts = [] if point == 0 else [point]
     for j, coeffs in sorted(terms.items()):
@@ -238,6 +239,11 @@ def functions(kernel: Kernel) -> dict[str, Function]:
         near = {n: _near_support(*parts[n], kernel.support) for n in parts}
         out = {n: Function(n, (*f.pieces[:-1], (q_e, f.pieces[-1][1]), (kernel.support, near.get(n, f.pieces[-1][1]))),
                            f.beyond, f.at_zero) for n, f in out.items()}
+        middle = series.in_middle(kernel, start[0], q_e) if start is not None and len(kernel.pieces) == 1 else None
+        if middle is not None:
+            inner = {n: _near_support(*middle["parts"][n], middle["centre"]) for n in middle["parts"]}
+            out = {n: Function(n, (f.pieces[0], (q_e, inner.get(n, f.pieces[1][1])), *f.pieces[2:]), f.beyond,
+                               f.at_zero) for n, f in out.items()}
     return out
 
 

@@ -12,8 +12,10 @@ With c = 4 pi sigma_3 and T0 = dphi/dh(0), at q = 0 (w = sum a_k q^k):
 
 at q = R (u = q - R, w = sum b_k u^k) the mass outside q, E = -c \\int_0^u (R + v)^2 w dv, and
 T = -c \\int_0^u (R + v) w dv are polynomials in u, and f = 1/q^2 - E/q^2, phi = -1/q + E/q - T,
-dphi/dh = T, q f' - f = -3/q^2 + c q w + 3E/q^2. Each end is used as far as every one of its polynomials
-agrees with its closed form to 1e-17 (checked at 30 digits at the end point, where the truncation is worst).
+dphi/dh = T, q f' - f = -3/q^2 + c q w + 3E/q^2. A kernel of one piece also gets the softening between
+the two as polynomials about the midpoint (:func:`in_middle`). Each series is used as far as every one of
+its polynomials agrees with its closed form to 1e-17 (checked at 30 digits at its ends, where the truncation
+is worst).
 """
 
 from __future__ import annotations
@@ -137,6 +139,47 @@ def at_support(kernel: Kernel, after: sp.Expr) -> tuple[sp.Expr, dict] | None:
             continue
         if _agrees({n: closed[n] for n in parts}, {n: evaluate(*parts[n]) for n in parts}, q_e):
             return q_e, parts
+    return None
+
+
+def in_middle(kernel: Kernel, lo: sp.Expr, hi: sp.Expr) -> dict | None:
+    r"""name -> (0, {power of 1/q: poly in u = q - c}) for the softening on [lo, hi) inside one piece, c the midpoint.
+
+    Between the two end series the closed forms of a transcendental kernel still cancel (1/X,2:
+    4 log(1 + q/2)/q^2 against 2/q). With M_c = M(c), T_c = T(c) from the closed forms (50 digits) and
+    w = sum b_k u^k: M = M_c + c_3 \int_0^u (c + v)^2 w dv, T = T_c - c_3 \int_0^u (c + v) w dv (c_3 = 4 pi
+    sigma_3), then f = M/q^2, phi = -M/q - T, dphi/dh = T, q f' - f = c_3 q w - 3 M/q^2. None unless every
+    series agrees with its closed form to 1e-17 at both ends.
+    """
+    pieces = [p for p in kernel.pieces if p.lo <= lo and hi <= p.hi]
+    if not pieces:
+        return None
+    index = kernel.pieces.index(pieces[0])
+    centre = (lo + hi) / 2
+    b = _coefficients(pieces[0].expr, centre)
+    if b is None:
+        return None
+    closed = _closed(kernel, index)
+    with mpmath.workdps(DPS):
+        c = mpmath.mpf(sp.N(centre, DPS))
+        rho = mpmath.mpf(sp.N(4 * sp.pi * companions(kernel).sigma_3, DPS))
+        m_c = c * c * closed["force"](c)
+        t_c = closed["dphidh"](c)
+        mass = [rho * x for x in _integral(_times_linear(b, c, 2))]
+        mass[0] += m_c
+        tail = [-rho * x for x in _integral(_times_linear(b, c, 1))]
+        tail[0] += t_c
+        bulk = [rho * x for x in _times_linear(b, c, 1)]
+        parts = {"phi": (sp.Integer(0), {1: [-x for x in mass], 0: [-x for x in tail]}),
+                 "force": (sp.Integer(0), {2: mass}), "dphidh": (sp.Integer(0), {0: tail}),
+                 "gsoft": (sp.Integer(0), {0: bulk, 2: [-3 * x for x in mass]})}
+
+    def evaluate(terms):
+        return lambda x: sum(mpmath.polyval(p[::-1], x - c) / x**j for j, p in terms.items())
+
+    series = {n: evaluate(parts[n][1]) for n in parts}
+    if _agrees(closed, series, lo) and _agrees(closed, series, hi):
+        return {"centre": centre, "parts": parts}
     return None
 
 
