@@ -25,7 +25,8 @@ def test_csv_and_npz_hold_the_particles_and_the_exact_solution(tmp_path, capsys)
         expected = getattr(result, {"x": "x", "rho": "rho", "v": "v", "p": "p", "e": "e"}[name])
         assert np.array_equal(data[name], expected) and np.array_equal(table[:, i], expected)  # repr round-trips
     exact = sample_profile(result.solution, result.x, 0.03)
-    for name, key in (("rho_exact", "density"), ("v_exact", "velocity"), ("p_exact", "pressure"), ("e_exact", "energy")):
+    pairs = (("rho_exact", "density"), ("v_exact", "velocity"), ("p_exact", "pressure"), ("e_exact", "energy"))
+    for name, key in pairs:
         assert np.array_equal(data[name], exact[key])
     assert data["t"].shape == () and float(data["t"]) == result.summary["t_end"] and str(data["kernel"]) == "b-spline"
 

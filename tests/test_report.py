@@ -7,12 +7,12 @@ import re
 from pathlib import Path
 
 import pytest
+from systools import require
 
 from kernelsym import catalogue
 from kernelsym.cli import main
 from kernelsym.report import claims, make_report, pdf, render
 from kernelsym.report import data as D
-from systools import require
 
 GOLDEN = Path(__file__).parent / "golden" / "report_small.tex"
 SMALL = ["report", "b-spline", "quadric-1", "--shocktube", "b-spline", "--particles", "400", "--no-pdf",

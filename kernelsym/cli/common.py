@@ -131,7 +131,8 @@ def json_argv(argv: list[str]) -> list[str]:
 
 
 def add_json_argument(parser: argparse.ArgumentParser) -> None:
-    """``--json`` (stdout), ``--json -`` (stdout) or ``--json FILE`` (checked before the work); see :func:`json_argv`."""
+    """``--json`` (stdout), ``--json -`` (stdout) or ``--json FILE`` (checked before the work); see :func:`json_argv`.
+    """
     parser.add_argument("--json", nargs="?", const="-", metavar="FILE|-",
                         help="write the result as JSON to stdout (no value, or '-') or to FILE; FILE is taken "
                              "when it has an extension or a '/', or as --json=FILE")
@@ -176,7 +177,7 @@ def check_output(path: str | Path, option: str, kind: str = "file", suffixes=Non
 
 
 def check_outputs(args) -> None:
-    """Every declared output of ``args`` (``--json FILE``, ``--plot``, ``--out``...) checked; KernelError if one fails."""
+    """Every declared output of ``args`` (``--json FILE``, ``--plot``, ``--out``...) checked; KernelError on failure."""
     for dest, kind, suffixes in getattr(args, "_outputs", None) or []:
         value = getattr(args, dest, None)
         if value is None or (dest == "json" and value == "-"):

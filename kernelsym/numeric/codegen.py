@@ -56,7 +56,7 @@ from kernelsym.symbols import q
 __all__ = ["NumericKernel", "cache_dir", "generate_source", "numeric"]
 
 _NAMES = ("w", "dw", "d2w")
-#: wall-clock budget of generating one module (the exact sigma_d, derivatives and printing); catalogue kernels take < 1 s
+#: wall-clock budget of generating one module (exact sigma_d, derivatives, printing); catalogue kernels take < 1 s
 GENERATE_SECONDS = 20.0
 
 

@@ -72,7 +72,7 @@ def finish_study(args, data: dict, name: str, draw, human) -> int:
 
 
 def add_arguments(parser) -> None:
-    from sph.studies.sweep import KERNELS, PARTICLES
+    from sph.studies.sweep import PARTICLES
 
     add_kernel_arguments(parser, many=True)  # default: the KERNELS below
     parser.add_argument("--particles", metavar="N,N,...", default=",".join(map(str, PARTICLES)),
@@ -198,7 +198,8 @@ def target_choice(args) -> dict | None:
         return None
     from kernelsym.cli.common import catalogue_ids
 
-    given = [name for name, value in (("a kernel id", catalogue_ids(args)), ("--expr", args.expr), ("--file", args.file),
+    given = [name for name, value in (("a kernel id", catalogue_ids(args)), ("--expr", args.expr),
+                                      ("--file", args.file),
                                       ("--paper", args.paper), ("--h", args.h), ("--dt", args.dt),
                                       ("--steps", args.steps)) if value]
     if given:

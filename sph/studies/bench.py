@@ -146,9 +146,8 @@ def measure(kernel="b-spline", steps: int = 5, max_particles: int | None = None,
     """
     import numba
 
-    from sph.run import SMALL
-
     from kernelsym.progress import say
+    from sph.run import SMALL
 
     load_before = _load()
     say("bench: compiling, then the paper scene with numba and with the reference backend")

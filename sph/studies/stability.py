@@ -137,7 +137,8 @@ def stability(kernels, grid=GRID, tol: float = TOL, particles: int = 400, placem
 
     rows = []
     for i, k in enumerate(kernels, start=1):
-        say(f"stability {i}/{len(kernels)}: {getattr(k, 'id', k)} (Courant scan {grid[0]:g}-{grid[-1]:g}, then bisection)")
+        say(f"stability {i}/{len(kernels)}: {getattr(k, 'id', k)} "
+            f"(Courant scan {grid[0]:g}-{grid[-1]:g}, then bisection)")
         s, facts = scan(k, grid, tol, particles, placement=placement), kernel_facts(k)
         head = {key: s.pop(key) for key in ("kernel", "max_stable_courant", "first_unstable_courant", "failure")}
         rows.append({**head, **facts, **s})
