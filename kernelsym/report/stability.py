@@ -100,7 +100,14 @@ def stage(st, entries: list[dict], kernels, shock_kernels, out_dir, figures: boo
 
 def figure(entries: list[dict], out_dir) -> list[Path]:
     """``stability.pdf``/``.png``: (a) min ratio against alpha, (b) ratio against k d at alpha = 1.3 with the
-    measured points. Returns the paths (written atomically, no timestamps)."""
+    measured points, in the document's font. Returns the paths (written atomically, no timestamps)."""
+    from kernelsym.plotstyle import style
+
+    with style():  # around drawing and saving: matplotlib resolves fonts when it draws
+        return _draw(entries, out_dir)
+
+
+def _draw(entries: list[dict], out_dir) -> list[Path]:
     import io
 
     from matplotlib.figure import Figure
@@ -129,10 +136,10 @@ def figure(entries: list[dict], out_dir) -> list[Path]:
         ax.grid(True, lw=0.3)
     left.set_xlabel(r"$\alpha = h/d$")
     left.set_ylabel(r"$\min_k\ \omega^2/(c^2k^2)$")
-    left.set_title("(a) lowest ratio over $k$; < 0: the lattice pairs", fontsize=10)
+    left.set_title("(a)", fontsize=10, loc="left")
     right.set_xlabel(r"$k d/\pi$")
     right.set_ylabel(r"$\omega^2/(c^2k^2)$")
-    right.set_title(rf"(b) $\alpha = {ALPHA_MEASURED:g}$; o: sph wave, x: sph pairing (measured)", fontsize=10)
+    right.set_title("(b)", fontsize=10, loc="left")
     fig.legend(*left.get_legend_handles_labels(), fontsize=8, ncol=5, loc="outside lower center")
     paths = []
     for fmt, meta in (("pdf", {"CreationDate": None}), ("png", {"Software": None})):
@@ -181,11 +188,13 @@ def latex(data: dict) -> str:
     path = data.get("stability_figure")
     if path:
         out += [r"\begin{figure}[htbp]", r"\centering",
-                rf"\includegraphics[width=\linewidth,height=0.42\textheight,keepaspectratio]{{{path}}}",
+                rf"\includegraphics[width=\linewidth,height=0.34\textheight,keepaspectratio]{{{path}}}",
                 r"\caption{The dispersion relation of the scheme on the 1D lattice ($\gamma = 1.4$): (a) its lowest "
                 r"value over $k d \in (0, \pi]$ against $\alpha$; (b) the whole relation at $\alpha = 1.3$ with "
-                r"the points measured by \texttt{sph wave} ($k d = \pi/4$, $(\omega/ck)^2$) and \texttt{sph pairing} "
-                r"($-(\sigma/ck)^2$ of the fastest growing mode of a 64-particle periodic box).}"
+                r"the points measured by \texttt{sph wave} (circles: $k d = \pi/4$, $(\omega/ck)^2$) and "
+                r"\texttt{sph pairing} (crosses: $-(\sigma/ck)^2$ of the fastest growing mode of a 64-particle "
+                r"periodic box). Below zero the lattice pairs; the vertical axis is linear in $[-10^{-2}, 10^{-2}]$ "
+                r"and logarithmic outside.}"
                 r"\label{fig:stability}", r"\end{figure}", ""]
     rows = []
     for e in entries:
@@ -201,22 +210,24 @@ def latex(data: dict) -> str:
                      f"${num(at['min_ratio'], 3)}$ at ${at['k_d_at_min'] / math.pi:.3f}\\pi$",
                      _yes(fourier.get("nonnegative")), _yes(a.get("criterion2")),
                      str(ranks.get(e["id"], "--"))])
-    out += [r"\begin{longtable}{@{}l L{4.6cm} l c c c@{}}",
+    out += [r"\begin{table}[htbp]", r"\centering",
             r"\caption{Where the lattice pairs, beside the Fourier sign and the paper's criteria: the grid values "
             r"of $\alpha \in [0.8, 3]$ (step 0.05) with $\min_k \omega^2 < 0$; the lowest ratio at $\alpha = 1.3$; "
-            r"$\hat W_1 \ge 0$; criterion~2; the rank by $l_1$ (criteria 1 and 3).}\label{tab:stability}\\",
+            r"$\hat W_1 \ge 0$; criterion~2; the rank by $l_1$ (criteria 1 and 3).}\label{tab:stability}",
+            r"\begin{tabular}{@{}l L{4.6cm} l c c c@{}}",
             r"\toprule", r"Kernel & unstable $\alpha$ & min ratio at $\alpha = 1.3$ & $\hat W_1 \ge 0$ & "
-            r"Crit.~2 & $l_1$ rank \\", r"\midrule", r"\endhead", r"\bottomrule", r"\endfoot"]
+            r"Crit.~2 & $l_1$ rank \\", r"\midrule"]
     out += [" & ".join(r) + r" \\" for r in rows]
-    out += [r"\end{longtable}", ""]
+    out += [r"\bottomrule", r"\end{tabular}", r"\end{table}", ""]
     measured = [e for e in entries if e.get("stability_measured")]
     if measured:
-        out += [r"\begin{longtable}{@{}l r r c r r r@{}}",
+        out += [r"\begin{table}[htbp]", r"\centering",
                 r"\caption{\texttt{sph wave} (mode $k d = \pi/4$) and \texttt{sph pairing} (random displacements "
                 r"of $10^{-3} d$, to $t = 0.5$) at $\alpha = 1.3$, 64 particles, against the relation.}"
-                r"\label{tab:stability-measured}\\",
+                r"\label{tab:stability-measured}",
+                r"\begin{tabular}{@{}l r r c r r r@{}}",
                 r"\toprule", r"Kernel & $\omega/ck$ predicted & measured & pairs & $\min \Delta x/d$ & "
-                r"growth predicted & measured \\", r"\midrule", r"\endhead", r"\bottomrule", r"\endfoot"]
+                r"growth predicted & measured \\", r"\midrule"]
         for e in measured:
             w, p = e["stability_measured"]["wave"], e["stability_measured"]["pairing"]
             wave = w["omega_over_ck"]
@@ -228,5 +239,5 @@ def latex(data: dict) -> str:
             out.append(" & ".join([escape(e["name"]), pred, meas, paired,
                                    f"${num(p['min_separation_over_d'], 3)}$", f"${num(g['predicted'], 5)}$",
                                    f"${num(g['measured'], 5)}$"]) + r" \\")
-        out += [r"\end{longtable}", ""]
+        out += [r"\bottomrule", r"\end{tabular}", r"\end{table}", ""]
     return "\n".join(out) + "\n"
