@@ -51,7 +51,7 @@ from kernelsym.analysis.exact import (
     time_limit,
     value_at,
 )
-from kernelsym.analysis.integrals import _antiderivatives, _power_times_function, power_integral
+from kernelsym.analysis.integrals import _antiderivatives, _power_times_function, power_and_rest, power_integral
 from kernelsym.analysis.normalise import normalisation_status
 from kernelsym.errors import KernelError
 from kernelsym.kernel import Kernel
@@ -156,13 +156,7 @@ def _antiderivative(f: sp.Expr) -> sp.Expr:
 
 def _power_times_gaussian(g: sp.Expr) -> tuple[int, sp.Expr] | None:
     """(n, a) when g = q^n exp(a q^2) with a < 0 a constant; else None."""
-    n, rest = 0, []
-    for factor in sp.Mul.make_args(g):
-        base, exponent = factor.as_base_exp()
-        if base == q and exponent.is_Integer and exponent > 0:
-            n += int(exponent)
-        else:
-            rest.append(factor)
+    n, rest = power_and_rest(g)
     if len(rest) != 1 or not isinstance(rest[0], sp.exp):
         return None
     a = sp.expand(rest[0].args[0] / q**2)

@@ -81,8 +81,8 @@ def _numeric_integral(f: sp.Expr, lo: sp.Expr, hi: sp.Expr) -> sp.Expr:
 _LINEAR_FUNCTIONS = (sp.exp, sp.sin, sp.cos, sp.sinh, sp.cosh)
 
 
-def _power_times_function(g: sp.Expr) -> tuple[int, sp.Expr] | None:
-    """(n, f) when g = q^n f(a q + b) with f one of exp, sin, cos, sinh, cosh; else None."""
+def power_and_rest(g: sp.Expr) -> tuple[int, list[sp.Expr]]:
+    """(n, the other factors) of a product g = q^n * (the others), n >= 0."""
     n, rest = 0, []
     for factor in sp.Mul.make_args(g):
         base, exponent = factor.as_base_exp()
@@ -90,6 +90,12 @@ def _power_times_function(g: sp.Expr) -> tuple[int, sp.Expr] | None:
             n += int(exponent)
         else:
             rest.append(factor)
+    return n, rest
+
+
+def _power_times_function(g: sp.Expr) -> tuple[int, sp.Expr] | None:
+    """(n, f) when g = q^n f(a q + b) with f one of exp, sin, cos, sinh, cosh; else None."""
+    n, rest = power_and_rest(g)
     if len(rest) != 1 or not isinstance(rest[0], _LINEAR_FUNCTIONS):
         return None
     argument = rest[0].args[0]
