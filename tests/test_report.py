@@ -226,7 +226,8 @@ def test_user_kernel_joins_every_table(tmp_path, capsys):
     assert user["analysis"]["sigma"]["1"]["exact"] == "1"  # normalised by its exact sigma_1 = 5/8
     assert [r["kernel"] for r in data["rankings"]["l1"]].count("wendland-test") == 1
     tex = (tmp_path / "report.tex").read_text()
-    assert tex.count(r"Wendland test \textit{(user)}") == 6  # Table 1, sigma_d, moments, properties, companions, criteria
+    # Table 1, sigma_d, moments, properties, companions, criteria
+    assert tex.count(r"Wendland test \textit{(user)}") == 6
 
 
 def test_default_selection_and_shock_tube_set():

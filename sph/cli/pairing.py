@@ -2,22 +2,21 @@
 
 from __future__ import annotations
 
-from kernelsym.cli.common import EXIT_OK, add_json_argument, add_kernel_arguments, emit_json, selected_kernels
+from kernelsym.cli.common import EXIT_OK, emit_json, selected_kernels
+from sph.cli.periodic import add_lattice_arguments
 
 HELP = "the pairing instability on the periodic lattice: paired?, growth rate measured against predicted"
 
 
 def add_arguments(parser) -> None:
-    add_kernel_arguments(parser, many=False)
-    parser.add_argument("--alpha", type=float, default=1.3, metavar="A", help="h/d (default 1.3)")
-    parser.add_argument("--particles", type=int, default=64, metavar="N", help="particles in the box (default 64)")
+    add_lattice_arguments(parser, _pairing_arguments)
+
+
+def _pairing_arguments(parser) -> None:
     parser.add_argument("--noise", type=float, default=1e-3, metavar="EPS",
                         help="rms of the random displacements in units of d (default 1e-3)")
     parser.add_argument("--t-end", type=float, default=0.5, metavar="T", help="end time (default 0.5; L/c = 0.85)")
     parser.add_argument("--seed", type=int, default=1, metavar="S", help="seed of the displacements (default 1)")
-    parser.add_argument("--backend", choices=("numba", "reference"), default="numba",
-                        help="numba pair loops (default) or the numpy all-pairs reference")
-    add_json_argument(parser)
 
 
 def summary_text(r: dict) -> str:

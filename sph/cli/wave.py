@@ -2,29 +2,21 @@
 
 from __future__ import annotations
 
-from kernelsym.cli.common import (
-    EXIT_OK,
-    EXIT_UNSTABLE,
-    add_json_argument,
-    add_kernel_arguments,
-    emit_json,
-    selected_kernels,
-)
+from kernelsym.cli.common import EXIT_OK, EXIT_UNSTABLE, emit_json, selected_kernels
+from sph.cli.periodic import add_lattice_arguments
 
 HELP = "a sound wave on the periodic lattice: measured omega/(c k) against 'kernelsym dispersion'"
 
 
 def add_arguments(parser) -> None:
-    add_kernel_arguments(parser, many=False)  # one kernel: an id (default b-spline), --kernel, --expr or --file
-    parser.add_argument("--alpha", type=float, default=1.3, metavar="A", help="h/d (default 1.3)")
-    parser.add_argument("--particles", type=int, default=64, metavar="N", help="particles in the box (default 64)")
+    add_lattice_arguments(parser, _wave_arguments)
+
+
+def _wave_arguments(parser) -> None:
     parser.add_argument("--mode", type=int, default=8, metavar="J", help="the mode, k = 2 pi J (default 8: k d = pi/4)")
     parser.add_argument("--amplitude", type=float, default=1e-4, metavar="EPS",
                         help="displacement amplitude in units of d (default 1e-4)")
     parser.add_argument("--periods", type=float, default=4, metavar="P", help="periods to run (default 4)")
-    parser.add_argument("--backend", choices=("numba", "reference"), default="numba",
-                        help="numba pair loops (default) or the numpy all-pairs reference")
-    add_json_argument(parser)
 
 
 def summary_text(r: dict) -> str:
