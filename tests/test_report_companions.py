@@ -53,6 +53,11 @@ def test_report_export_option_writes_beside_the_report(tmp_path):
                                                                    "kernel_b_spline.py"]
     assert (out / "export" / "kernel_b_spline.f90").read_text() == export(catalogue.get("b-spline"), "phantom",
                                                                           "kernelsym catalogue")
+    manifest = json.loads((out / "report-manifest.json").read_text())["files"]
+    assert {"export/kernel_b_spline.f90", "export/kernel_b_spline.h", "export/kernel_b_spline.py"} <= set(manifest)
+    # a rerun into the same folder without --export removes the report's own stale exports (and their folder)
+    code = main(["report", "b-spline", "--shocktube", "none", "--no-pdf", "--no-figures", "--quiet", "--out", str(out)])
+    assert code == 0 and not (out / "export").exists()
 
 
 def test_report_export_elsewhere_is_checked_first(tmp_path, capsys):

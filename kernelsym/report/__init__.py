@@ -304,6 +304,9 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
     if export_dir is not None:
         t0 = time.perf_counter()
         data["exports"] = {"dir": str(export_dir), "files": CO.write_exports(kernels, export_dir)}
+        exported = [Path(export_dir) / f["file"] for f in data["exports"]["files"] if f["file"]]
+        root = out_dir.resolve()
+        written += [f for f in exported if root in f.resolve().parents]  # in the manifest when inside --out
         st.timing["export"] = time.perf_counter() - t0
         st.say(f"export: {len([f for f in data['exports']['files'] if f['file']])} files in {export_dir} "
                f"({st.timing['export']:.1f} s)")
