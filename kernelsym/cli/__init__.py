@@ -26,5 +26,12 @@ def main(argv: list[str] | None = None) -> int:
     return dispatch("kernelsym", COMMANDS, argv, "Symbolic and numeric analysis of SPH kernels.")
 
 
+def script() -> None:
+    """The installed ``kernelsym`` script: :func:`main`, then the fast exit of :mod:`kernelsym.cli.fastexit`."""
+    from kernelsym.cli.fastexit import run
+
+    run(main)
+
+
 if __name__ == "__main__":
     raise SystemExit(main())

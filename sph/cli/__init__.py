@@ -25,5 +25,12 @@ def main(argv: list[str] | None = None) -> int:
     return dispatch("sph", COMMANDS, argv, "A 1D SPH shock-tube solver fed by kernelsym kernels.")
 
 
+def script() -> None:
+    """The installed ``sph`` script: :func:`main`, then the fast exit of :mod:`kernelsym.cli.fastexit`."""
+    from kernelsym.cli.fastexit import run
+
+    run(main)
+
+
 if __name__ == "__main__":
     raise SystemExit(main())
