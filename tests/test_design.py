@@ -354,3 +354,14 @@ def test_fourier_nonnegative_1d_stops_at_the_analytic_limit_b_one_quarter():
     assert 0.249 < float(res.values[b]) <= 0.25
     assert fourier_sign(res.kernel, 1)["nonnegative"] is True
     assert res.checks[-1]["holds"]
+
+
+def test_sph_shocktube_accepts_the_designed_kernel(wendland, tmp_path, capsys):
+    from sph.cli import main as sph_main
+
+    path = tmp_path / "designed.toml"
+    path.write_text(kernel_file(wendland))
+    assert sph_main(["shocktube", "--file", str(path), "--steps", "5", "--quiet", "--json", "-"]) == 0
+    run = json.loads(capsys.readouterr().out)
+    assert run["status"] == "ok" and run["steps"] == 5
+    assert run["kernel"] == "wendland-type-l1"
