@@ -6,6 +6,7 @@ heavy imports (numba, matplotlib) happen inside ``run`` so that ``--help`` stays
 
 from __future__ import annotations
 
+from kernelsym.cli import leanimports
 from kernelsym.cli.common import dispatch
 
 COMMANDS = {
@@ -23,6 +24,7 @@ COMMANDS = {
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``kernelsym``; returns the exit code (0 ok, 2 bad input, 3 unstable run)."""
+    leanimports.install()
     return dispatch("kernelsym", COMMANDS, argv, "Symbolic and numeric analysis of SPH kernels.")
 
 

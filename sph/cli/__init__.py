@@ -7,6 +7,7 @@ Exit codes: 0 ok, 2 bad input, 3 a simulation went unstable (its JSON is still w
 
 from __future__ import annotations
 
+from kernelsym.cli import leanimports
 from kernelsym.cli.common import dispatch
 
 COMMANDS = {
@@ -22,6 +23,7 @@ COMMANDS = {
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``sph``; returns the exit code (0 ok, 2 bad input, 3 unstable run)."""
+    leanimports.install()
     return dispatch("sph", COMMANDS, argv, "A 1D SPH shock-tube solver fed by kernelsym kernels.")
 
 
