@@ -22,6 +22,9 @@ def late():
     out.joinpath("thread").write_text("joined")
 
 threading.Thread(target=late).start()           # non-daemon: the exit waits for it
+from concurrent.futures import ThreadPoolExecutor
+pool = ThreadPoolExecutor(2)                     # left running: idle workers stop through threading's exit hook
+pool.submit(lambda: out.joinpath("pool").write_text("done"))
 sys.stdout.write("x" * 100000)                   # buffered, not flushed by the script
 sys.stderr.write("tail without newline")
 exit_now(int(sys.argv[2]))
@@ -40,6 +43,7 @@ def test_exit_now_keeps_what_the_normal_exit_does(tmp_path):
     assert proc.stderr == "tail without newline"
     assert (tmp_path / "atexit").read_text() == "ran"
     assert (tmp_path / "thread").read_text() == "joined"
+    assert (tmp_path / "pool").read_text() == "done"
     assert not Path((tmp_path / "tmpdir").read_text()).exists()
 
 

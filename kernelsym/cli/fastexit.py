@@ -7,7 +7,8 @@ process; atexit handlers took 1 ms of it). Nothing in that teardown is a side ef
 rely on: their files are written and closed (atomically) before ``main`` returns. :func:`exit_now`
 does what the interpreter's exit does that matters and then ends the process at once:
 
-1. waits for the non-daemon threads (as ``threading`` does at exit);
+1. runs ``threading``'s exit hooks (which stop idle thread pools) and waits for the non-daemon
+   threads, as the interpreter does first at exit (``threading._shutdown``);
 2. runs the ``atexit`` handlers (which include ``weakref.finalize`` objects such as temporary folders);
 3. flushes stdout and stderr (a closed pipe changes a 0 exit code into 141, as ``dispatch`` does);
 4. ``os._exit(code)``.
@@ -39,10 +40,14 @@ def exit_now(code: int | None) -> None:
     code = 0 if code is None else int(code)
     if _normal_exit_wanted():
         raise SystemExit(code)
-    current = threading.current_thread()
-    for thread in threading.enumerate():
-        if thread is not current and not thread.daemon and thread.is_alive():
-            thread.join()
+    shutdown = getattr(threading, "_shutdown", None)
+    if shutdown is not None and threading.current_thread() is threading.main_thread():
+        shutdown()  # what the interpreter calls first: threading's exit hooks (thread pools), then the joins
+    else:
+        current = threading.current_thread()
+        for thread in threading.enumerate():
+            if thread is not current and not thread.daemon and thread.is_alive():
+                thread.join()
     atexit._run_exitfuncs()
     for stream in (sys.stdout, sys.stderr):
         try:
