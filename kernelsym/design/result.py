@@ -13,13 +13,56 @@ and the moment from :func:`kernelsym.analysis.analyse`, continuity from its knot
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
 import numpy as np
 import sympy as sp
 
-from kernelsym.design.run import DIGITS, Design, _rounded
 from kernelsym.errors import KernelError
 
-__all__ = ["finish", "kernel_file", "provenance", "text", "to_json"]
+if TYPE_CHECKING:  # annotations only: run.py builds a Design and imports this module
+    from kernelsym.design.constraints import Requirement
+    from kernelsym.design.family import Family
+    from kernelsym.design.search import SearchResult
+    from kernelsym.design.solve import Branch
+    from kernelsym.kernel import Kernel
+
+__all__ = ["DIGITS", "Design", "finish", "kernel_file", "provenance", "text", "to_json"]
+
+DIGITS = 12  # significant digits of the optimised parameters in the kernel file
+
+
+@dataclass
+class Design:
+    """The result of :func:`kernelsym.design.design` (plain data apart from the kernels; see :func:`to_json`)."""
+
+    family: Family
+    requirements: tuple[Requirement, ...]
+    bounds: dict
+    objective_name: str
+    step: float
+    branch: Branch
+    branches: int
+    equations: dict
+    values: dict  # symbol -> exact value written
+    search: SearchResult
+    objective_search: float
+    margin: float
+    kernel: Kernel  # normalised, with provenance
+    bare: Kernel
+    evaluations: int
+    evaluation_seconds: float
+    compile_seconds: float
+    checks: list = field(default_factory=list)
+    objective: float = math.nan
+    l1: float = math.nan
+    l2: float = math.nan
+
+
+def _rounded(x: float) -> sp.Rational:
+    return sp.Rational(f"{x:.{DIGITS}g}")
 
 
 def _decimal(r: sp.Rational) -> sp.Expr:

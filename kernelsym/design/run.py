@@ -6,56 +6,25 @@ the CLI writes the kernel file and prints).
 
 from __future__ import annotations
 
-import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
 
-from kernelsym.design.constraints import Requirement, equations, integral, parse_requirements
+from kernelsym.design.constraints import equations, integral, parse_requirements
 from kernelsym.design.family import Family, family
 from kernelsym.design.inequalities import bound_constraint, fourier_constraint, positive_constraint
+from kernelsym.design.result import Design, finish
 from kernelsym.design.search import Problem, SearchResult, search
 from kernelsym.design.solve import Branch, solve_equations
 from kernelsym.errors import KernelError
-from kernelsym.kernel import Kernel
 from kernelsym.parse import parse_expression
 from kernelsym.symbols import parameter, q
 
 __all__ = ["Design", "design", "parse_bounds", "parse_objective"]
 
 MARGINS = (0.0, 1e-10, 1e-8, 1e-6, 1e-4)  # floors tried on sampled inequalities until the exact check passes
-DIGITS = 12  # significant digits of the optimised parameters in the kernel file
-
-
-@dataclass
-class Design:
-    """The result of :func:`design` (plain data apart from the kernels; see :func:`kernelsym.design.result.to_json`)."""
-
-    family: Family
-    requirements: tuple[Requirement, ...]
-    bounds: dict
-    objective_name: str
-    step: float
-    branch: Branch
-    branches: int
-    equations: dict
-    values: dict  # symbol -> exact value written
-    search: SearchResult
-    objective_search: float
-    margin: float
-    kernel: Kernel  # normalised, with provenance
-    bare: Kernel
-    evaluations: int
-    evaluation_seconds: float
-    compile_seconds: float
-    checks: list = field(default_factory=list)
-    objective: float = math.nan
-    l1: float = math.nan
-    l2: float = math.nan
-
-
 def parse_bounds(text: str | None, fam: Family) -> dict:
     """``a=LO:HI,b=LO:HI`` -> {symbol: (lo, hi)} with exact bounds, LO < HI, every name declared."""
     out = {}
@@ -123,10 +92,6 @@ def _check_normalisation(integral: sp.Expr, free, bounds, points) -> None:
         where = ", ".join(f"{s} = {v:.6g}" for s, v in zip(free, at, strict=True))
         raise KernelError(f"the normalisation integral {integral} changes sign inside the bounds (near {where}): "
                           "narrow the bounds")
-
-
-def _rounded(x: float) -> sp.Rational:
-    return sp.Rational(f"{x:.{DIGITS}g}")
 
 
 @dataclass
@@ -200,7 +165,6 @@ def _check_branch(branch: Branch, bounds: dict) -> str | None:
 def design(text: str, support, params, bounds: str | None = None, require=(), objective: str = "l1",
            name: str | None = None, step: float = 0.01) -> Design:
     """Design the best kernel of the family ``text`` (module docstring of :mod:`kernelsym.design`)."""
-    from kernelsym.design.result import finish
     from kernelsym.numeric.criteria import grid
 
     fam = family(text, support, params)

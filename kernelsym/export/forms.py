@@ -36,6 +36,7 @@ from kernelsym.analysis.exact import is_finite_number, value_at
 from kernelsym.analysis.normalise import normalisation_status
 from kernelsym.errors import KernelError
 from kernelsym.export import series
+from kernelsym.export.series import rational_over_q
 from kernelsym.kernel import Kernel
 from kernelsym.numeric.codegen import _center, _shifted
 from kernelsym.symbols import q
@@ -148,15 +149,6 @@ def _zero_limit(expr: sp.Expr) -> sp.Expr | None:
 
 #: functions that tend to a point mass's beyond R: near R they are printed as the point mass plus a correction
 EDGE = ("phi", "force", "gsoft")
-
-
-def rational_over_q(expr: sp.Expr) -> bool:
-    """True when ``expr`` is a constant times a rational function of q with rational coefficients."""
-    rest = expr.as_independent(q, as_Add=False)[1]
-    if not rest.is_rational_function(q):
-        return False
-    parts = sp.fraction(sp.cancel(sp.together(rest)))
-    return all(sp.Poly(p, q).domain in (sp.ZZ, sp.QQ) for p in parts)
 
 
 def _function(name: str, kernel: Kernel, exprs, beyond, zero: bool = True) -> Function:

@@ -39,6 +39,15 @@ STARTS = tuple(sp.Rational(k, 20) for k in range(12, 1, -1))
 EDGE_FRACTIONS = tuple(sp.Rational(k, 20) for k in range(6, 0, -1))
 
 
+def rational_over_q(expr: sp.Expr) -> bool:
+    """True when ``expr`` is a constant times a rational function of q with rational coefficients."""
+    rest = expr.as_independent(q, as_Add=False)[1]
+    if not rest.is_rational_function(q):
+        return False
+    parts = sp.fraction(sp.cancel(sp.together(rest)))
+    return all(sp.Poly(p, q).domain in (sp.ZZ, sp.QQ) for p in parts)
+
+
 def _coefficients(expr: sp.Expr, at: sp.Expr) -> list | None:
     """Taylor coefficients (mpf, ascending) of ``expr`` about q = ``at`` by mpmath at :data:`DPS` digits;
     None where mpmath cannot evaluate it. (SymPy's ``series`` takes seconds for 40 terms; the coefficients
@@ -71,7 +80,6 @@ def _integral(coeffs: list) -> list:
 
 def at_zero(kernel: Kernel) -> tuple[sp.Expr, dict] | None:
     """(q_s, name -> coefficient list in q) on [0, q_s), or None (rational first piece, or no series)."""
-    from kernelsym.export.forms import rational_over_q
 
     first, soft = kernel.pieces[0], companions(kernel).softening[0]
     if all(rational_over_q(e) for e in (first.expr, soft.potential, soft.force)):
@@ -107,7 +115,6 @@ def at_support(kernel: Kernel, after: sp.Expr) -> tuple[sp.Expr, dict] | None:
     Each function is ``point + sum_j polys[j] / q^j``, the polynomials in u = q - R; None when the last
     piece is rational (the factored forms are exact enough there) or has no series.
     """
-    from kernelsym.export.forms import rational_over_q
 
     last, soft = kernel.pieces[-1], companions(kernel).softening[-1]
     if not kernel.compact or all(rational_over_q(e) for e in (soft.dphidh, soft.potential)):
