@@ -41,7 +41,7 @@ from functools import cache
 from numba import njit, prange, types
 
 from sph.solver import passes
-from sph.solver.neighbours import sort_real
+from sph.solver.neighbours import fill_insertion_order, is_sorted, sort_real
 from sph.solver.particles import Particles
 
 REASONS = ("", "non-finite position", "non-finite velocity", "non-finite energy", "non-finite density",
@@ -178,27 +178,13 @@ def fixed_sums(m, a, de, lo, hi):
 def sort_segment(x, v, e, vh, eh, m, ids, lo, hi, order, tmp):
     """:func:`sph.solver.neighbours.sort_real` of (x, v, e, vh, eh, m, ids) in compiled code.
 
-    An insertion sort (O(N + inversions): particles seldom overtake one another in 1D), stable;
-    ``order`` (int64) and ``tmp`` (float64) are scratch of at least hi - lo.
+    The same stable insertion sort (:func:`sph.solver.neighbours.fill_insertion_order`) without allocating:
+    ``order`` (int64, at least 2 (hi - lo)) and ``tmp`` (float64, at least hi - lo) are scratch.
     """
-    moved = False
-    for i in range(lo + 1, hi):
-        if x[i] < x[i - 1]:
-            moved = True
-            break
-    if not moved:
+    if is_sorted(x, lo, hi):
         return
     n = hi - lo
-    for k in range(n):
-        order[k] = k
-    for k in range(1, n):
-        key = order[k]
-        value = x[lo + key]
-        j = k - 1
-        while j >= 0 and x[lo + order[j]] > value:
-            order[j + 1] = order[j]
-            j -= 1
-        order[j + 1] = key
+    fill_insertion_order(x, lo, hi, order)
     for arr in (x, v, e, vh, eh, m):
         for k in range(n):
             tmp[k] = arr[lo + order[k]]

@@ -63,9 +63,11 @@ def is_sorted(x, lo, hi):
 
 
 @njit(cache=True)
-def insertion_order(x, lo, hi):
-    """The stable permutation sorting x[lo:hi]: O(N + inversions), cheap when nearly sorted."""
-    order = np.arange(hi - lo)
+def fill_insertion_order(x, lo, hi, order):
+    """``order[:hi - lo]`` = the stable permutation sorting x[lo:hi]: an insertion sort, O(N + inversions),
+    cheap when nearly sorted; ``order`` (int64) is the caller's buffer, nothing is allocated."""
+    for k in range(hi - lo):
+        order[k] = k
     for k in range(1, hi - lo):
         key = order[k]
         value = x[lo + key]
@@ -74,6 +76,13 @@ def insertion_order(x, lo, hi):
             order[m + 1] = order[m]
             m -= 1
         order[m + 1] = key
+
+
+@njit(cache=True)
+def insertion_order(x, lo, hi):
+    """The stable permutation sorting x[lo:hi] (:func:`fill_insertion_order` into a new array)."""
+    order = np.empty(hi - lo, dtype=np.int64)
+    fill_insertion_order(x, lo, hi, order)
     return order
 
 
