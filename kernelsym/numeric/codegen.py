@@ -35,7 +35,6 @@ to, and only this module writes there.
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 import math
 import os
 import re
@@ -50,6 +49,7 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from kernelsym.errors import KernelError
 from kernelsym.kernel import Kernel
+from kernelsym.numeric.generated import load as _load
 from kernelsym.outfiles import digest, read_verified, write_atomic, write_generated
 from kernelsym.symbols import q
 
@@ -405,22 +405,6 @@ def _index_path(kernel: Kernel, dim: int) -> Path:
     return cache_dir() / "index" / f"{hashlib.sha256(key.encode()).hexdigest()[:24]}.txt"
 
 
-def _load(path: Path, text: str):
-    """Import the generated module ``path`` from its verified ``text`` (not re-read, no stale bytecode)."""
-    name = f"kernelsym_generated.{path.stem}"
-    if name in sys.modules:
-        return sys.modules[name]
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    try:
-        exec(compile(text, str(path), "exec"), module.__dict__)  # noqa: S102 - our own generated, verified source
-    except BaseException:
-        del sys.modules[name]
-        raise
-    return module
-
-
 def repair_numba_index(module) -> list[str]:
     """Delete the numba cache index of every ``cache=True`` function of ``module`` that cannot be read.
 
@@ -484,6 +468,11 @@ def _module(kernel: Kernel, dim: int) -> tuple[Path, str]:
     index.parent.mkdir(exist_ok=True)
     write_atomic(index, path.name + "\n")
     return path, source
+
+
+def generated(kernel: Kernel, dim: int = 1) -> bool:
+    """True when the cache holds the kernel's generated module: :func:`numeric` will not run SymPy."""
+    return _indexed(_index_path(kernel, dim), kernel, dim) is not None
 
 
 def _module_path(kernel: Kernel, dim: int) -> Path:
