@@ -19,7 +19,8 @@ from kernelsym.progress import say, waiting
 from sph import limits
 from sph.exact import norms
 from sph.scenes import shocktube as scene
-from sph.solver.backends import BACKENDS, Physics, make
+from sph.solver import precompile
+from sph.solver.backends import BACKENDS, Physics, make, prepare_kernel, prepare_solver
 from sph.solver.integrate import integrate
 from sph.solver.truncation import cut_radius, lost_mass
 
@@ -129,6 +130,10 @@ def run_shocktube(kernel, *, particles: int = 400, h: float | None = None, dt: f
     if backend not in BACKENDS:
         raise KernelError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     t0 = time.perf_counter()
+    helped = len(precompile.log())
+    threads = _threads(threads, params["particles"])
+    if backend == "numba":
+        _prepare(kernel, threads > 1)
     nk = numeric(kernel, 1)
     cut = cut_radius(nk, cutoff)
     est = limits.check(params, cut, backend, window, steps)  # sizes and ranges refused before anything is allocated
@@ -136,8 +141,24 @@ def run_shocktube(kernel, *, particles: int = 400, h: float | None = None, dt: f
         say(f"shock tube {kernel.id}: {steps} steps of about {est['pairs']:.3g} pairs, roughly "
             f"{est['seconds']:.0f} s (estimate)")
     physics = Physics(params["h"], cut * params["h"], params["gamma"], float(visc_alpha), float(visc_beta))
-    threads = _threads(threads, params["particles"])
-    return _run(kernel, nk, cut, physics, params, steps, backend, window, threads, t0)
+    if backend == "numba" and precompile.enabled():
+        prepare_kernel(nk)
+    result = _run(kernel, nk, cut, physics, params, steps, backend, window, threads, t0)
+    result.summary["timing"]["compile_helper"] = precompile.log()[helped:]
+    return result
+
+
+def _prepare(kernel, parallel: bool) -> None:
+    """In a compile session (:mod:`sph.solver.precompile`, opened by ``sph shocktube``): the time loop to a
+    helper process if numba has not cached it; else, for a kernel SymPy has still to print, a helper
+    started now, to compile its force block later (it readies numba meanwhile)."""
+    from kernelsym.numeric.codegen import generated
+
+    if not precompile.enabled():
+        return
+    prepare_solver(parallel)
+    if not generated(kernel, 1):
+        precompile.start()
 
 
 def scene_criteria(nk, params: dict) -> dict:
@@ -194,6 +215,7 @@ def _run(kernel, nk, cut, physics, params, steps, backend, window, threads, t0) 
     try:
         parallel = threads > 1
         with waiting(f"compiling the pair loops for {kernel.id} (once; numba caches them on disk)"):
+            criteria = scene_criteria(nk, params)  # compiled here while a compile helper works on the solver
             _warm_up(backend, nk, physics, params, parallel)
         compile_s = time.perf_counter() - t0
         p = scene.init_particles(params, cut)
@@ -233,6 +255,6 @@ def _run(kernel, nk, cut, physics, params, steps, backend, window, threads, t0) 
         "visc_beta": physics.beta, "window": list(window), "threads": threads,
         "regions": _regions(x, rho, sol, t_end, params["h"], window) if ok else None,
         "evidence": _evidence(x, rho, v, pressure, m, e, sol, outcome, params, before, scale),
-        "scene_criteria": scene_criteria(nk, params),
+        "scene_criteria": criteria,
     }
     return ShockTubeResult(summary, sol, x, rho, v, pressure, e)

@@ -67,6 +67,14 @@ def text(data: dict) -> str:
             parts = ", ".join(f"{name} {st[name]['wall_s']:.2f}/{st[name]['cpu_s']:.2f}" for name in comp["stages"])
             lines.append(f"compile, {label}: {st['process_wall_s']:.2f} s wall, {st['process_cpu_s']:.2f} s CPU for "
                          f"the process (stages wall/CPU s: {parts})")
+        cmd = comp.get("commands")
+        for label, key in (("empty caches", "cold"), (f"new kernel ({comp['new_kernel']})", "new_kernel"),
+                           ("warm", "warm")):
+            if cmd:
+                a, b = cmd[key]["helper"], cmd[key]["no_helper"]
+                lines.append(f"sph shocktube, {label}: {a['median_wall_s']:.2f} s wall ({a['median_cpu_s']:.2f} s CPU) "
+                             f"with the compile helper, {b['median_wall_s']:.2f} s ({b['median_cpu_s']:.2f} s CPU) "
+                             f"without; ratio {cmd[key]['ratio']:.3f} (medians of {cmd['repeats']})")
     load = data.get("load")
     if load:
         lines.append(f"load averages {load['before']} before, {load['after']} after, on {load['cpu_count']} cores")

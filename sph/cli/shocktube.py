@@ -19,6 +19,7 @@ from kernelsym.cli.common import (
     user_kernels,
     write_atomic,
 )
+from kernelsym.errors import KernelError
 
 HELP = "run the 1D SPH shock tube (paper Sect. 5) and compare with the exact solution"
 PAPER_KERNELS = ("q-spline", "quadric-1", "quadric-2", "quartic")
@@ -202,14 +203,30 @@ def write_profiles(result, path) -> None:
     write_atomic(path, P.to_npz(table, t, kernel) if str(path).lower().endswith(".npz") else P.to_csv(table, t, kernel))
 
 
+def _prepare_solver(args) -> None:
+    """The time loop to a compile helper if numba has not cached it (the thread count as the run will choose)."""
+    from sph.run import _threads
+    from sph.solver.backends import prepare_solver
+
+    try:
+        threads = _threads(args.threads, args.particles)
+    except KernelError:
+        return  # the run reports it
+    prepare_solver(threads > 1)
+
+
 def run(args) -> int:
     """Run, print or write the results; exit 3 when a run went unstable."""
     from sph.cli.sweep import target_choice
     from sph.run import run_shocktube
+    from sph.solver import precompile
 
     choice = target_choice(args)  # --target-error: sets the kernel, N and dt
-    kernels, options = _kernels(args), _options(args)
-    results = [run_shocktube(k, **options) for k in kernels]
+    with precompile.session():  # a second process compiles what numba has not cached (sph.solver.precompile)
+        if args.backend == "numba":
+            _prepare_solver(args)  # before the kernels are read: the helper starts at once
+        kernels, options = _kernels(args), _options(args)
+        results = [run_shocktube(k, **options) for k in kernels]
     summaries = [r.to_json() for r in results]
     quiet = args.json == "-"
     if args.paper:

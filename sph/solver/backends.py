@@ -10,12 +10,14 @@ A backend is a callable ``derivatives(p) -> pairs`` that fills ``p.rho``, ``p.a`
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from functools import partial
 
 import numpy as np
 
 from kernelsym.errors import KernelError
+from sph.solver import precompile
 
 BACKENDS = ("numba", "reference")
 CHUNK = 2_000_000
@@ -57,8 +59,9 @@ class NumbaDerivatives:
 
         self.physics = physics
         self.parallel = parallel
-        self.blocks = (_first_class(loops.density_block, passes.DENSITY_BLOCK),
-                       _first_class(loops.force_block, passes.FORCE_BLOCK))
+        density = _first_class(loops.density_block, passes.DENSITY_BLOCK)
+        precompile.wait(_force_job(loops))  # when a compile helper has the force block (prepare_kernel)
+        self.blocks = (density, _first_class(loops.force_block, passes.FORCE_BLOCK))
         if parallel:
             import numba
 
@@ -106,9 +109,9 @@ class NumbaDerivatives:
         order, tmp = np.empty(2 * (p.hi - p.lo), dtype=np.int64), np.empty(p.hi - p.lo)
         run = advancer(self.parallel)
         chunk = max(1, CHUNK // max(p.hi - p.lo, 1))
-        state = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        state = (0, 0, 0.0, 0.0, 0.0, 0.0, 0)
         while True:
-            target = min(int(steps), int(state[0]) + chunk)
+            target = min(int(steps), state[0] + chunk)
             index, code, state = run(*self.blocks, p.x, p.v, p.e, p.m, p.rho, p.rho_fixed, p.a, p.de, self.P, self.c,
                                      vh, eh, p.ids, self.end, self._buffers(p), order, tmp, p.lo, p.hi, k.h, k.reach,
                                      k.gamma, k.alpha, k.beta, float(dt), target, state)
@@ -118,6 +121,32 @@ class NumbaDerivatives:
             elif code != 0 or state[0] >= steps:
                 done, pairs, impulse, heat = state[:4]
                 return int(done), int(pairs), impulse, heat, index, code
+
+
+def _force_job(loops) -> str:
+    return precompile.force_job(sys.modules[loops.kernel_w.py_func.__module__].__file__, loops.__file__)
+
+
+def prepare_solver(parallel: bool) -> None:
+    """In a compile session (:mod:`sph.solver.precompile`): send the time loop to a helper process
+    when numba has not cached it, so that it compiles while this process compiles the kernel."""
+    from sph.solver.integrate import advancer_cached
+
+    if precompile.enabled() and not advancer_cached(parallel):
+        precompile.submit(precompile.advance_job(parallel))
+
+
+def prepare_kernel(nk) -> None:
+    """In a compile session: send the kernel's force block to an idle helper when numba has not cached
+    it (this process then compiles ``w`` and the density block meanwhile)."""
+    from sph.solver import passes
+    from sph.solver.loopgen import loop_module
+
+    if not precompile.enabled():
+        return
+    loops = loop_module(nk)
+    if not precompile.cached(loops.force_block.py_func, passes.FORCE_BLOCK.signature.args):
+        precompile.submit(_force_job(loops), only_if_idle=True)
 
 
 def make(name: str, nk, physics: Physics, size: int, parallel: bool = False):

@@ -40,7 +40,7 @@ from functools import cache
 
 from numba import njit, prange, types
 
-from sph.solver import passes
+from sph.solver import passes, precompile
 from sph.solver.neighbours import fill_insertion_order, is_sorted, sort_real
 from sph.solver.particles import Particles
 
@@ -204,7 +204,8 @@ def advance_serial(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de
                    order, tmp, lo, hi, h, reach, gamma, alpha, beta, dt, steps, state):
     """The leapfrog of the module docstring, all in compiled code (one thread), until ``steps`` steps are done.
 
-    ``state`` = (steps done, pairs, impulse, heat, sa, se, phase) carries a run across calls: phase 0
+    ``state`` = (steps done, pairs, impulse, heat, sa, se, phase) (:data:`STATE`: the counters and the phase
+    are integers, so that no float-int conversion is compiled) carries a run across calls: phase 0
     starts it (the evaluation at t = 0), phase 1 resumes the step after ``done`` steps at its
     evaluation (after the drift), phase 2 at its start (returned when ``steps`` are done, so that a
     caller may go on in chunks of steps). When the buffers are too narrow for the particles' widest
@@ -214,22 +215,21 @@ def advance_serial(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de
     One call site per pass (numba compiles what it inlines once per site).
     """
     done, pairs, impulse, heat, sa, se, phase = state
-    done, phase = int(done), int(phase)
     while True:
         if phase == 2:  # a new step: half kick, drift, sort, ghost check
             if done >= steps:
-                return -1, 0, (float(done), pairs, impulse, heat, sa, se, 2.0)
+                return -1, 0, (done, pairs, impulse, heat, sa, se, 2)
             sa, se = fixed_sums(m, a, de, lo, hi)
             kick_drift_serial(dt, x, v, e, a, de, vh, eh, lo, hi)
             sort_segment(x, v, e, vh, eh, m, ids, lo, hi, order, tmp)
             index, code = crossed(x, lo, hi)
             if code:
-                return index, code, (float(done + 1), pairs, impulse, heat, sa, se, 0.0)
+                return index, code, (done + 1, pairs, impulse, heat, sa, se, 0)
             phase = 1
         more, widest = passes.derivatives_serial(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P, c,
                                                  end, buf, lo, hi, h, reach, gamma, alpha, beta)
         if more < 0:
-            return widest, WIDEN, (float(done), pairs, impulse, heat, sa, se, float(phase))
+            return widest, WIDEN, (done, pairs, impulse, heat, sa, se, phase)
         pairs += more
         if phase == 1:  # the closing half kick and the bookkeeping of the step
             kick_serial(dt, v, e, a, de, vh, eh, lo, hi)
@@ -239,7 +239,7 @@ def advance_serial(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de
             done += 1
         index, code = check_serial(x, v, e, rho, lo, hi)
         if code:
-            return index, code, (float(done), pairs, impulse, heat, sa, se, 0.0)
+            return index, code, (done, pairs, impulse, heat, sa, se, 0)
         phase = 2
 
 
@@ -247,22 +247,21 @@ def advance_parallel(density_block, force_block, x, v, e, m, rho, rho_fixed, a, 
                      order, tmp, lo, hi, h, reach, gamma, alpha, beta, dt, steps, state):
     """:func:`advance_serial` with every pass over the threads (the same steps, bit-identical results)."""
     done, pairs, impulse, heat, sa, se, phase = state
-    done, phase = int(done), int(phase)
     while True:
         if phase == 2:  # a new step: half kick, drift, sort, ghost check
             if done >= steps:
-                return -1, 0, (float(done), pairs, impulse, heat, sa, se, 2.0)
+                return -1, 0, (done, pairs, impulse, heat, sa, se, 2)
             sa, se = fixed_sums(m, a, de, lo, hi)
             kick_drift_parallel(dt, x, v, e, a, de, vh, eh, lo, hi)
             sort_segment(x, v, e, vh, eh, m, ids, lo, hi, order, tmp)
             index, code = crossed(x, lo, hi)
             if code:
-                return index, code, (float(done + 1), pairs, impulse, heat, sa, se, 0.0)
+                return index, code, (done + 1, pairs, impulse, heat, sa, se, 0)
             phase = 1
         more, widest = passes.derivatives_parallel(density_block, force_block, x, v, e, m, rho, rho_fixed, a, de, P,
                                                    c, end, buf, lo, hi, h, reach, gamma, alpha, beta)
         if more < 0:
-            return widest, WIDEN, (float(done), pairs, impulse, heat, sa, se, float(phase))
+            return widest, WIDEN, (done, pairs, impulse, heat, sa, se, phase)
         pairs += more
         if phase == 1:  # the closing half kick and the bookkeeping of the step
             kick_parallel(dt, v, e, a, de, vh, eh, lo, hi)
@@ -272,23 +271,36 @@ def advance_parallel(density_block, force_block, x, v, e, m, rho, rho_fixed, a, 
             done += 1
         index, code = check_parallel(x, v, e, rho, lo, hi)
         if code:
-            return index, code, (float(done), pairs, impulse, heat, sa, se, 0.0)
+            return index, code, (done, pairs, impulse, heat, sa, se, 0)
         phase = 2
 
 
 _F8, _I8, _A, _IA = types.float64, types.int64, types.float64[::1], types.int64[::1]
-STATE = types.UniTuple(_F8, 7)
+STATE = types.Tuple((_I8, _I8, _F8, _F8, _F8, _F8, _I8))
 ADVANCE = types.Tuple((_I8, _I8, STATE))(
     passes.DENSITY_BLOCK, passes.FORCE_BLOCK, *([_A] * 12), _IA, _IA, passes.BUFFERS, _IA, _A, _I8, _I8,
     *([_F8] * 6), _I8, STATE)
 """The signature of :func:`advance_serial` / :func:`advance_parallel`."""
 
 
+def _keyed_advance(parallel: bool):
+    return passes.keyed(advance_parallel if parallel else advance_serial, passes.sources_digest())
+
+
+def advancer_cached(parallel: bool) -> bool:
+    """True when numba's cache index holds the time loop (:func:`sph.solver.precompile.cached`)."""
+    return precompile.cached(_keyed_advance(parallel), ADVANCE.args)
+
+
 @cache
 def advancer(parallel: bool):
-    """The compiled time loop (:data:`ADVANCE`; compiled, or loaded from numba's cache, on first use)."""
-    fn = advance_parallel if parallel else advance_serial
-    return njit(ADVANCE, cache=True, error_model="numpy")(passes.keyed(fn, passes.sources_digest()))
+    """The compiled time loop (:data:`ADVANCE`; compiled, or loaded from numba's cache, on first use).
+
+    When a compile helper was sent the time loop (:mod:`sph.solver.precompile`), its answer is
+    awaited first, and numba then finds the loop in its cache.
+    """
+    precompile.wait(precompile.advance_job(parallel))
+    return njit(ADVANCE, cache=True, error_model="numpy")(_keyed_advance(parallel))
 
 
 def integrate(p: Particles, derivatives, dt: float, steps: int, parallel: bool = False) -> Outcome:

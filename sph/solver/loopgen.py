@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
-from kernelsym.outfiles import write_generated
+from kernelsym.outfiles import read_verified, write_generated
 
 BINDING = "kernel_w = kernel_dw = None  # KERNEL-BINDING"
 
@@ -63,3 +63,15 @@ def loop_module(nk) -> ModuleType:
     path = Path(nk.module_path).parent / f"{name}.py"
     write_generated(path, text)  # verified against the digest in its name; rewritten only if damaged
     return _load(name, path)
+
+
+def load_loops(path) -> ModuleType:
+    """Import the pair-loop module file ``path`` that :func:`loop_module` wrote (verified against the
+    digest in its name; its kernel module must be imported already), for ``sph.solver.precompile``."""
+    path = Path(path)
+    text = read_verified(path)
+    if text is None or not path.stem.startswith("sph_loops_"):
+        raise RuntimeError(f"{path}: not an intact pair-loop module")
+    if path.stem in sys.modules:
+        return sys.modules[path.stem]
+    return _load(path.stem, path)

@@ -18,6 +18,12 @@ B-spline), ``new_kernel`` (another kernel once the solver's own code is cached) 
 kernel again). Each gets the wall and CPU time of the whole process too (``process_wall_s``,
 ``process_cpu_s``: interpreter start and exit included). On a busy machine the CPU times are the
 figures to read (a single-threaded compile takes its CPU time as wall time on a quiet machine).
+These stages run one after the other in one process, without the compile helper.
+
+:func:`commands` times what a user waits for: the whole ``sph shocktube`` command in the same three
+scenarios, with the compile helper of :mod:`sph.solver.precompile` (which compiles the time loop, or a
+new kernel's force block, in a second process) and, as the baseline measured in the same run,
+without it (``SPH_COMPILE_HELPER=0``), in turn.
 """
 
 from __future__ import annotations
@@ -92,11 +98,82 @@ def _fresh_process(kernel: str, caches: str) -> dict:
     return data
 
 
-def measure(kernel: str = "b-spline", new_kernel: str = "q-spline") -> dict:
-    """The three scenarios of the module docstring, each in a fresh interpreter (private caches)."""
+def _command(kernel: str, caches: str, helper: bool) -> dict:
+    """Wall and CPU seconds of the whole ``python -m sph.cli shocktube KERNEL`` process (its helper included)."""
+    import resource
+
+    import sph
+
+    here = os.path.dirname(os.path.dirname(os.path.abspath(sph.__file__)))
+    env = {**os.environ, "KERNELSYM_CACHE": os.path.join(caches, "kernelsym"),
+           "NUMBA_CACHE_DIR": os.path.join(caches, "numba"), "SPH_COMPILE_HELPER": "1" if helper else "0",
+           "PYTHONPATH": os.pathsep.join([here, *filter(None, [os.environ.get("PYTHONPATH")])])}
+    os.makedirs(caches, exist_ok=True)
+    out = os.path.join(caches, "run.json")
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "sph.cli", "shocktube", kernel, "--json", out], env=env,
+                          capture_output=True, text=True, timeout=900, check=False)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)  # includes the helper: its parent waits for it
+    if done.returncode != 0:
+        raise RuntimeError(f"sph shocktube {kernel} failed: {done.stderr.strip().splitlines()[-1:]}")
+    with open(out, encoding="utf-8") as f:
+        result = json.load(f)
+    timing = result.pop("timing")
+    return {"wall_s": wall, "cpu_s": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime),
+            "compile_s": timing["compile_s"], "compile_helper": timing["compile_helper"], "result": result}
+
+
+def _summary(runs: list[dict]) -> dict:
+    import statistics
+
+    return {"runs": [{k: v for k, v in r.items() if k != "result"} for r in runs],
+            "median_wall_s": statistics.median(r["wall_s"] for r in runs),
+            "median_cpu_s": statistics.median(r["cpu_s"] for r in runs),
+            "median_compile_s": statistics.median(r["compile_s"] for r in runs)}
+
+
+def commands(kernel: str = "b-spline", new_kernel: str = "q-spline", repeats: int = 3) -> dict:
+    """The whole ``sph shocktube`` command as a user runs it, in the three scenarios, with the compile helper
+    (:mod:`sph.solver.precompile`) and without it (``SPH_COMPILE_HELPER=0``, the baseline), in turn.
+
+    ``cold``: empty caches, ``kernel``; ``new_kernel``: ``new_kernel`` with the solver's (and ``kernel``'s)
+    numba cache filled and an empty kernelsym cache; ``warm``: ``kernel`` with everything cached.
+    Each scenario gets ``repeats`` pairs (helper, no helper); ``ratio`` is the median of the pairs' wall ratios,
+    ``results_equal`` whether every pair wrote the same JSON, timing aside (the helper changes nothing else).
+    """
+    import shutil
+    import statistics
+
+    out = {}
+    with tempfile.TemporaryDirectory(prefix="sph-commands-") as root:
+        template = os.path.join(root, "template")
+        _command(kernel, template, True)  # fills the solver's and the kernel's caches
+        runs = {name: {True: [], False: []} for name in ("cold", "new_kernel", "warm")}
+        for _ in range(repeats):
+            for helper in (True, False):
+                fresh = tempfile.mkdtemp(dir=root)
+                runs["cold"][helper].append(_command(kernel, fresh, helper))
+                fresh = tempfile.mkdtemp(dir=root)
+                shutil.copytree(os.path.join(template, "numba"), os.path.join(fresh, "numba"))
+                runs["new_kernel"][helper].append(_command(new_kernel, fresh, helper))
+                runs["warm"][helper].append(_command(kernel, template, helper))
+        for name, pair in runs.items():
+            ratios = [a["wall_s"] / b["wall_s"] for a, b in zip(pair[True], pair[False], strict=True)]
+            same = all(a["result"] == b["result"] for a, b in zip(pair[True], pair[False], strict=True))
+            out[name] = {"helper": _summary(pair[True]), "no_helper": _summary(pair[False]),
+                         "ratio": statistics.median(ratios), "results_equal": same}
+    return {"kernel": kernel, "new_kernel": new_kernel, "repeats": repeats, **out}
+
+
+def measure(kernel: str = "b-spline", new_kernel: str = "q-spline", repeats: int = 3) -> dict:
+    """The three scenarios of the module docstring, each in a fresh interpreter (private caches): the
+    stages (``cold``, ``new_kernel_run``, ``warm``: serial, no helper) and the whole commands
+    (``commands``, :func:`commands`)."""
     with tempfile.TemporaryDirectory(prefix="sph-compile-") as caches:
         cold = _fresh_process(kernel, caches)
         new = _fresh_process(new_kernel, caches)
         warm = _fresh_process(kernel, caches)
     return {"kernel": kernel, "new_kernel": new_kernel, "cold": cold, "new_kernel_run": new, "warm": warm,
-            "stages": list(STAGES)}
+            "stages": list(STAGES), "commands": commands(kernel, new_kernel, repeats)}
