@@ -230,7 +230,8 @@ def main() -> None:
     import signal
     import threading
 
-    signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C ends it quietly, like its parent
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # not when started with SIGINT ignored
+        signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C ends it quietly, like its parent
     threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True).start()
     from kernelsym.cli import leanimports
 
