@@ -171,3 +171,31 @@ def test_generation_is_deterministic_across_processes():
     env = {**os.environ, "PYTHONHASHSEED": "12345", "PYTHONPATH": root}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     assert out.stdout.split("\x00") == first
+
+
+def test_integer_powers_printed_as_numbas_own_products():
+    """codegen writes s**m (m = 2..12) as the products of binary powering (codegen._ipow): bit for bit what
+    numba computes for s**m, over signs, magnitudes, subnormals, zeros and non-finite values."""
+    from numba import njit
+
+    lines = []
+    for m in range(2, 13):
+        lines += [f"def pow{m}(s):\n    return s**{m}", f"def mul{m}(s):\n    return {codegen._ipow('s', m)}"]
+    space = {}
+    exec("\n".join(lines), space)  # noqa: S102 - test code built from integers
+    rng = np.random.default_rng(7)
+    s = np.concatenate([rng.uniform(-3, 3, 2000), rng.standard_normal(500) * 1e-60, 10.0 ** rng.uniform(-300, 30, 500),
+                        [0.0, -0.0, 5e-324, -5e-324, 1e308, math.inf, -math.inf, math.nan, 1.0 - 2**-52]])
+    for m in range(2, 13):
+        a, b = njit(space[f"pow{m}"]), njit(space[f"mul{m}"])
+        got = np.array([b(x) for x in s])
+        want = np.array([a(x) for x in s])
+        assert np.array_equal(got.view(np.int64), want.view(np.int64)), m
+    assert codegen._ipow("t", 1) == "t" and codegen._ipow("t", 5) == "(t*((t*t)*(t*t)))"
+
+
+def test_rational_pieces_have_no_power_operator():
+    """No ``**`` in the code of the piecewise-polynomial kernels (numba's integer-power helper not compiled)."""
+    for kernel_id in ("b-spline", "q-spline", "wendland-c6-3d", "quadric-2"):
+        code = [line for line in generate_source(catalogue.get(kernel_id), 1).splitlines() if not line.startswith("#")]
+        assert not any("**" in line for line in code), kernel_id

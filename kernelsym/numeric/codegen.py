@@ -13,10 +13,15 @@ Eq. (8) of the paper).
 Printing, piece by piece:
 
 * a rational function of q with rational coefficients is factored over Q; each linear factor is
-  printed as ``(b - a*q)**m``, oriented positive on its interval, so values near a zero at a knot
-  or at the support keep their relative accuracy (``(3.0 - q)**5`` near q = 3); other factors are
+  printed as ``b - a*q`` to the power m, oriented positive on its interval, so values near a zero at a
+  knot or at the support keep their relative accuracy ((3 - q)^5 near q = 3); other factors are
   printed in Horner form in t = q - c, with the centre c in {lo, mid, hi} of the piece that
   minimises the worst ratio sum_k |b_k t^k| / |p(q)| over the piece (no cancellation);
+* an integer power m >= 2 of such a factor (held in a local ``t_b1``, ``t_b2``...) or of the variable is
+  written as the products numba's ``**`` computes for an integer exponent, binary powering:
+  ``t_b1*((t_b1*t_b1)*(t_b1*t_b1))`` for m = 5. The same multiplications in the same order give the
+  same bits, but numba no longer compiles its integer-power helper for every function that has a
+  ``**`` (about 0.07 s each, measured; a kernel's ``w``, ``dw`` and ``wdw`` compile for every new kernel);
 * anything else goes through :class:`sympy.printing.pycode.PythonCodePrinter` (``math.exp``,
   ``math.cos``...) after every numeric sub-expression is folded to a float;
 * constants are folded exactly (SymPy, 40 digits) and printed with ``repr(float(...))``: 17
@@ -160,10 +165,28 @@ def _shifted(coeffs: list, c) -> list:
     return res
 
 
+def _ipow(v: str, m: int) -> str:
+    """``v**m`` for a name ``v`` and m >= 1 as the products of binary powering, parenthesised as one operand.
+
+    numba computes ``x**m`` (float x, integer m) as ``r = 1.0; while m: if m & 1: r *= x; x *= x; m >>= 1``:
+    the operands joined here, left to right, are the squares that loop multiplies into r, so the value is
+    the same to the last bit (1.0 * x is exact), without the helper numba compiles for ``**``.
+    """
+    factors, square = [], v
+    while True:
+        if m & 1:
+            factors.append(square)
+        m >>= 1
+        if not m:
+            break
+        square = f"({square}*{square})"
+    return factors[0] if len(factors) == 1 else f"({'*'.join(factors)})"
+
+
 def _horner(coeffs: list, v: str) -> str:
     """``b0 + v*(b1 + v*(...))`` from exact coefficients (low to high), zero runs as powers."""
     def power(m):
-        return v if m == 1 else f"{v}**{m}"
+        return _ipow(v, m)
 
     def nested(cs):
         head = _lit(cs[0])
@@ -195,12 +218,13 @@ def _linear(a: sp.Integer, b: sp.Integer, sign: int) -> str:
 
 
 def _product(total: sp.Expr, top: list[tuple[str, int]], bottom: list[tuple[str, int]]) -> str:
-    """``total * prod(top) / prod(bottom)`` from (text, power) factors, parenthesised as needed."""
+    """``total * prod(top) / prod(bottom)`` from (text, power) factors, parenthesised as needed
+    (a factor with a power > 1 is a name: :func:`_rational` holds it in a local)."""
     def factor(text, mult, alone=False):
         if alone and mult == 1:
             return text
         text = f"({text})" if " " in text or text.startswith("-") else text
-        return text if mult == 1 else f"{text}**{mult}"
+        return text if mult == 1 else _ipow(text, mult)
 
     alone = total == 1 and len(top) == 1 and not bottom
     parts = [factor(t, m, alone) for t, m in top]
@@ -248,6 +272,12 @@ def _rational(expr: sp.Expr, const: sp.Expr, lo: sp.Expr, hi: sp.Expr, t: str) -
                 setup.append(f"{t}{len(centres) if len(centres) > 1 else ''} = q - {_lit(c)}")
             var = "q" if c == 0 else t + (str(centres.index(c) + 1) if centres.index(c) else "")
             parts[side].append((_horner(_shifted(coeffs, c), var), mult))
+    for side in parts:  # a factor raised to a power > 1 is computed once, into a local t_b1, t_b2...
+        for i, (text, mult) in enumerate(side):
+            if mult > 1 and not text.isidentifier():
+                name = f"{t}_b{sum(line.startswith(f'{t}_b') for line in setup) + 1}"
+                setup.append(f"{name} = {text}")
+                side[i] = (name, mult)
     return setup, _product(total, *parts)
 
 
@@ -266,7 +296,9 @@ class _Printer(PythonCodePrinter):
         return _lit(expr)
 
     def _print_Pow(self, expr, rational=False):
-        if expr.exp.is_Integer:  # integer powers stay integer: numba unrolls them into products
+        if expr.exp.is_Integer and expr.exp > 1 and expr.base.is_Symbol:  # q**2 -> (q*q): see _ipow
+            return _ipow(self._print(expr.base), int(expr.exp))
+        if expr.exp.is_Integer:  # other integer powers stay integer (numba's integer power: the same bits)
             base = self.parenthesize(expr.base, sp.printing.precedence.PRECEDENCE["Pow"])
             return f"{base}**{int(expr.exp)}" if expr.exp > 0 else f"(1.0/{base}**{-int(expr.exp)})"
         return super()._print_Pow(expr, rational=rational)
@@ -300,9 +332,9 @@ def _print_piece(expr: sp.Expr, lo: sp.Expr, hi: sp.Expr) -> tuple[tuple[str, ..
 
 
 def _renamed(printed: tuple[tuple[str, ...], str], name: str) -> tuple[list[str], str]:
-    """The printed piece with its shifted variables t, t2... renamed (to share a function body)."""
+    """The printed piece with its locals t, t2..., t_b1... renamed (to share a function body)."""
     def rename(text):
-        return re.sub(r"\bt(\d*)\b", name + r"\1", text)
+        return re.sub(r"\bt(\d*(?:_\w+)?)\b", name + r"\1", text)
 
     setup, text = printed
     return [rename(line) for line in setup], rename(text)
