@@ -28,7 +28,8 @@ def add_arguments(parser) -> None:
                              "capped by --max-particles)")
     parser.add_argument("--no-yardstick", action="store_true", help="leave out the 1/2-thread runs and the yardstick")
     parser.add_argument("--no-compile", action="store_true",
-                        help="leave out the compile stages (three fresh processes with empty caches, ~10-20 s)")
+                        help="leave out the compile stages and the whole-command timings with and without the compile "
+                             "helper (fresh processes with empty caches, about a minute)")
     add_json_argument(parser)
 
 

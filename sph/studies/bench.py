@@ -195,6 +195,6 @@ def measure(kernel="b-spline", steps: int = 5, max_particles: int | None = None,
         from sph.studies import compile_time
 
         first = data["kernel"] if data["kernel"] in catalogue.ids() else "b-spline"  # fresh processes: by id
-        data["compile"] = compile_time.measure(first, "q-spline" if first != "q-spline" else "b-spline")
+        data["compile"] = compile_time.measure(first, "q-spline" if first != "q-spline" else "b-spline", repeats)
     data["load"] = {"before": load_before, "after": _load(), "cpu_count": os.cpu_count()}
     return data
