@@ -100,9 +100,12 @@ class Helper:
         out = self.process.stdout
         while job not in self.answers:
             left = deadline - time.monotonic()
-            if left <= 0 or not select.select([out], [], [], left)[0]:
+            try:
+                if left <= 0 or not select.select([out], [], [], left)[0]:
+                    return False
+                line = out.readline()
+            except (OSError, ValueError):  # a pipe select cannot wait on (not POSIX), or closed
                 return False
-            line = out.readline()
             if not line:  # the helper is gone
                 return False
             verdict, _, name = line.rstrip("\n").partition("\t")
