@@ -7,7 +7,7 @@ things that do not depend on each other:
 * the kernel's own code (about 1.5 s): ``w`` and ``dw``, the two block functions of
   :mod:`sph.solver.loops`, and the lattice sums of the scene's criteria.
 
-A compile helper is ``python -m sph.solver.precompile``: the same interpreter, environment and numba
+A compile helper is ``python -m sph.solver.compilehelper``: the same interpreter, environment and numba
 cache as this process. It reads jobs on its stdin, one per line, compiles each into numba's on-disk
 cache and answers each on its stdout. When this process needs a function a job was sent for, it
 waits for the answer (:func:`wait`) and then asks numba for the function as always: numba loads it
@@ -73,7 +73,7 @@ class Helper:
         root = os.path.dirname(os.path.dirname(os.path.abspath(sph.__file__)))  # this very package
         path = os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])])
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "sph.solver.precompile"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+            [sys.executable, "-m", "sph.solver.compilehelper"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
             stderr=subprocess.DEVNULL, env={**os.environ, "PYTHONPATH": path}, text=True, bufsize=1)
         self.sent: set[str] = set()
         self.answers: dict[str, bool] = {}
@@ -202,62 +202,3 @@ def advance_job(parallel: bool) -> str:
 def force_job(kernel_path, loops_path) -> str:
     """The job line of a kernel's force block (see the module docstring)."""
     return "\t".join(("force", str(kernel_path), str(loops_path)))
-
-
-# -- the helper process ------------------------------------------------------------------------------
-
-def _compile(job: list[str]) -> None:
-    if job[0] == "advance" and len(job) == 2:
-        from sph.solver.integrate import advancer
-
-        advancer(job[1] == "1")
-    elif job[0] == "force" and len(job) == 3:
-        from kernelsym.numeric.generated import load_verified
-        from sph.solver import passes
-        from sph.solver.loopgen import load_loops
-
-        load_verified(job[1])
-        load_loops(job[2]).force_block.compile(passes.FORCE_BLOCK.signature.args)
-    else:
-        raise ValueError(f"unknown job {job!r}")
-
-
-def _watch_parent(parent: int) -> None:
-    while os.getppid() == parent:
-        time.sleep(0.2)
-    os._exit(0)
-
-
-def main() -> None:
-    """The helper: ready numba, then compile the jobs read on stdin until it closes."""
-    import signal
-    import threading
-
-    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # not when started with SIGINT ignored
-        signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C ends it quietly, like its parent
-    threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True).start()
-    from kernelsym.cli import leanimports
-
-    leanimports.install()
-    from numba import njit
-
-    import sph.solver.integrate  # noqa: F401 - what the jobs need, imported while the parent works
-
-    njit(lambda x: x + 1.0)(1.0)  # numba's first compile readies its target (about 0.2 s)
-    for line in sys.stdin:
-        job = line.rstrip("\n").split("\t")
-        if not job[0]:
-            continue
-        try:
-            _compile(job)
-            verdict = "done"
-        except Exception:  # noqa: BLE001 - the parent compiles the function itself
-            verdict = "failed"
-        sys.stdout.write(verdict + "\t" + "\t".join(job) + "\n")
-        sys.stdout.flush()
-    sys.stdout.flush()
-    os._exit(0)  # no teardown: nothing to save
-
-
-if __name__ == "__main__":
-    main()
