@@ -1,4 +1,4 @@
-"""The compile helper process (``python -m sph.solver.compilehelper``) that :mod:`sph.solver.precompile` starts.
+"""The compile helper process that :mod:`sph.solver.precompile` starts (:func:`main`).
 
 It readies numba (imports, the CPU target: numba's first compile), then reads jobs on stdin, one per
 line, fields separated by tabs, compiles each into numba's on-disk cache and answers

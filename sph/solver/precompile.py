@@ -7,7 +7,7 @@ things that do not depend on each other:
 * the kernel's own code (about 1.5 s): ``w`` and ``dw``, the two block functions of
   :mod:`sph.solver.loops`, and the lattice sums of the scene's criteria.
 
-A compile helper is ``python -m sph.solver.compilehelper``: the same interpreter, environment and numba
+A compile helper is :mod:`sph.solver.compilehelper` in a new process: the same interpreter, environment and numba
 cache as this process. It reads jobs on its stdin, one per line, compiles each into numba's on-disk
 cache and answers each on its stdout. When this process needs a function a job was sent for, it
 waits for the answer (:func:`wait`) and then asks numba for the function as always: numba loads it
@@ -42,6 +42,9 @@ from contextlib import contextmanager
 TIMEOUT = 120.0
 """Seconds this process waits for one answer before it compiles the function itself."""
 
+_ENTRY = "import sys; sys.path.insert(0, sys.argv[1]); from sph.solver.compilehelper import main; main()"
+"""How the helper starts: ``python -c _ENTRY <the folder holding this sph package>``."""
+
 _session = {"open": False, "helper": None}
 _log: list[dict] = []  # every job this process waited for: {"job": kind, "answer": "done" | "failed" | "none"}
 
@@ -71,10 +74,11 @@ class Helper:
         import sph
 
         root = os.path.dirname(os.path.dirname(os.path.abspath(sph.__file__)))  # this very package
-        path = os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])])
+        # the same cwd and environment (relative cache paths mean the same), this package first on the path
+        # (before an unrelated 'sph' folder in the cwd)
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "sph.solver.compilehelper"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-            stderr=subprocess.DEVNULL, env={**os.environ, "PYTHONPATH": path}, text=True, bufsize=1)
+            [sys.executable, "-c", _ENTRY, root], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL, text=True, bufsize=1)
         self.sent: set[str] = set()
         self.answers: dict[str, bool] = {}
         self._pending = ""
