@@ -148,6 +148,19 @@ def run_shocktube(kernel, *, particles: int = 400, h: float | None = None, dt: f
     return result
 
 
+def prepare_compile(parallel: bool, kernel_id: str | None = None) -> None:
+    """Before the kernels are read (``sph shocktube``, in a compile session): the time loop to a helper if
+    numba has not cached it; else, when the catalogue kernel ``kernel_id`` has no generated module on disk
+    yet (a new kernel: SymPy will print it), a helper started now, which readies numba meanwhile."""
+    from kernelsym.numeric.generated import module_on_disk
+
+    if not precompile.enabled():
+        return
+    prepare_solver(parallel)
+    if kernel_id is not None and not module_on_disk(kernel_id, 1):
+        precompile.start()
+
+
 def _prepare(kernel, parallel: bool) -> None:
     """In a compile session (:mod:`sph.solver.precompile`, opened by ``sph shocktube``): the time loop to a
     helper process if numba has not cached it; else, for a kernel SymPy has still to print, a helper

@@ -104,3 +104,21 @@ def test_helper_loader_refuses_what_is_not_an_intact_generated_module(path):
 
     with pytest.raises((KernelError, ValueError)):
         load_verified(path)
+
+
+def test_helper_starts_early_for_a_kernel_not_yet_generated(monkeypatch, tmp_path):
+    """``sph shocktube`` starts the helper before SymPy runs when the catalogue kernel has no module on disk."""
+    from kernelsym.numeric.generated import module_on_disk
+    from sph.run import prepare_compile
+
+    monkeypatch.setenv("KERNELSYM_CACHE", str(tmp_path))
+    assert not module_on_disk("b-spline")
+    with precompile.session():
+        prepare_compile(False, "b-spline")
+        assert precompile._session["helper"] is not None
+    (tmp_path / "k_b_spline_d1_0123456789ab.py").write_text("")
+    assert module_on_disk("b-spline") and not module_on_disk("b-splines") and not module_on_disk("b-spline", 2)
+    with precompile.session():
+        prepare_compile(False, None)  # a user kernel (--expr, --file): no hint, nothing started for it
+        helper = precompile._session["helper"]
+        assert helper is None or precompile.advance_job(False) in helper.sent

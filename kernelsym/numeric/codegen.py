@@ -33,15 +33,14 @@ its own file: ``k_<id>_d<dim>_<sha256[:12]>.py`` in ``$KERNELSYM_CACHE`` (defaul
 race) and imported with importlib, so that numba's ``cache=True`` finds it again in the next
 process. A small index file, keyed by the kernel's exact data (and the sources of this module,
 :mod:`kernelsym.kernel`, the normalisation modules and the SymPy version), points to the module, so
-a warm process skips SymPy altogether. This cache directory is the only place the library writes
-to, and only this module writes there.
+a warm process skips SymPy altogether. This cache directory (:func:`kernelsym.numeric.generated.cache_dir`)
+is the only place the library writes to, and only this module writes there.
 """
 
 from __future__ import annotations
 
 import hashlib
 import math
-import os
 import re
 import sys
 from dataclasses import dataclass
@@ -54,7 +53,9 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from kernelsym.errors import KernelError
 from kernelsym.kernel import Kernel
+from kernelsym.numeric.generated import _cache_dir, cache_dir  # noqa: F401
 from kernelsym.numeric.generated import load as _load
+from kernelsym.numeric.generated import module_name as _module_name
 from kernelsym.outfiles import digest, read_verified, write_atomic, write_generated
 from kernelsym.symbols import q
 
@@ -84,45 +85,6 @@ class NumericKernel:
     knots: tuple[float, ...]
     source: str
     module_path: str
-
-
-def _usable(folder: Path) -> str | None:
-    """None when ``folder`` exists (created with its parents: it is the cache's own) and is writable, else why not."""
-    import tempfile
-
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(dir=folder, prefix=".probe-")
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        return exc.strerror or str(exc)
-    return None
-
-
-@lru_cache(maxsize=8)
-def _cache_dir(configured: str) -> Path:
-    import tempfile
-    import warnings
-
-    folder = Path(configured) if configured else Path.home() / ".cache" / "kernelsym" / "codegen"
-    reason = _usable(folder)
-    if reason is None:
-        return folder
-    fallback = Path(tempfile.gettempdir()) / f"kernelsym-{os.getuid() if hasattr(os, 'getuid') else 'user'}" / "codegen"
-    if _usable(fallback) is not None:
-        raise KernelError(f"the code cache {str(folder)!r} is not usable ({reason}), nor is {str(fallback)!r}: "
-                          "set KERNELSYM_CACHE to a writable folder")
-    source = "KERNELSYM_CACHE" if configured else "the default code cache"
-    warnings.warn(f"{source} {str(folder)!r} is not a writable folder ({reason}): using {str(fallback)!r} "
-                  "(set KERNELSYM_CACHE to a writable folder)", stacklevel=3)
-    return fallback
-
-
-def cache_dir() -> Path:
-    """``$KERNELSYM_CACHE`` or ``~/.cache/kernelsym/codegen`` (created); a temporary folder, with a warning, when
-    that is a file or not writable; KernelError when neither works."""
-    return _cache_dir(os.environ.get("KERNELSYM_CACHE") or "")
 
 
 def _lit(value) -> str:
@@ -409,10 +371,6 @@ def generate_source(kernel: Kernel, dim: int = 1) -> str:
     blocks.append(_function("wdw", columns[:2], kernel.pieces, label, kernel.support))
     blocks += [_ARRAY.format(name=function) for function in _NAMES]
     return "\n\n\n".join(blocks) + "\n"
-
-
-def _module_name(kernel_id: str, dim: int, digest: str) -> str:
-    return f"k_{re.sub(r'[^A-Za-z0-9]', '_', kernel_id)}_d{dim}_{digest[:12]}"
 
 
 @lru_cache(maxsize=1)

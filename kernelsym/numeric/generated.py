@@ -1,4 +1,5 @@
-"""Import a generated kernel module (:mod:`kernelsym.numeric.codegen`) from its file, without SymPy.
+"""The cache folder of generated kernel modules (:mod:`kernelsym.numeric.codegen`), their names, and
+importing one from its file: all without SymPy.
 
 Generated modules are imported as ``kernelsym_generated.<file stem>`` from their verified text (never
 re-read from disk after the check, no bytecode file). :mod:`kernelsym.numeric.codegen` uses
@@ -10,13 +11,71 @@ the kernel.
 from __future__ import annotations
 
 import importlib.util
+import os
+import re
 import sys
+from functools import lru_cache
 from pathlib import Path
 
 from kernelsym.errors import KernelError
 from kernelsym.outfiles import read_verified
 
 PACKAGE = "kernelsym_generated"
+
+
+def _usable(folder: Path) -> str | None:
+    """None when ``folder`` exists (created with its parents: it is the cache's own) and is writable, else why not."""
+    import tempfile
+
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=folder, prefix=".probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    return None
+
+
+@lru_cache(maxsize=8)
+def _cache_dir(configured: str) -> Path:
+    import tempfile
+    import warnings
+
+    folder = Path(configured) if configured else Path.home() / ".cache" / "kernelsym" / "codegen"
+    reason = _usable(folder)
+    if reason is None:
+        return folder
+    fallback = Path(tempfile.gettempdir()) / f"kernelsym-{os.getuid() if hasattr(os, 'getuid') else 'user'}" / "codegen"
+    if _usable(fallback) is not None:
+        raise KernelError(f"the code cache {str(folder)!r} is not usable ({reason}), nor is {str(fallback)!r}: "
+                          "set KERNELSYM_CACHE to a writable folder")
+    source = "KERNELSYM_CACHE" if configured else "the default code cache"
+    warnings.warn(f"{source} {str(folder)!r} is not a writable folder ({reason}): using {str(fallback)!r} "
+                  "(set KERNELSYM_CACHE to a writable folder)", stacklevel=3)
+    return fallback
+
+
+def cache_dir() -> Path:
+    """``$KERNELSYM_CACHE`` or ``~/.cache/kernelsym/codegen`` (created); a temporary folder, with a warning, when
+    that is a file or not writable; KernelError when neither works."""
+    return _cache_dir(os.environ.get("KERNELSYM_CACHE") or "")
+
+
+def module_name(kernel_id: str, dim: int, digest: str) -> str:
+    """``k_<id>_d<dim>_<digest[:12]>``: the file stem (and module name) of a generated module."""
+    return f"k_{re.sub(r'[^A-Za-z0-9]', '_', kernel_id)}_d{dim}_{digest[:12]}"
+
+
+def module_on_disk(kernel_id: str, dim: int = 1) -> bool:
+    """True when the cache folder holds a generated module for ``kernel_id`` in ``dim`` D (of any generator
+    version: a hint, read without SymPy and without the kernel; :func:`kernelsym.numeric.codegen.generated`
+    is the exact answer)."""
+    stem = re.escape(module_name(kernel_id, dim, ""))
+    try:
+        return any(re.fullmatch(stem + r"[0-9a-f]{12}\.py", p.name) for p in cache_dir().iterdir())
+    except (OSError, KernelError):
+        return False
 
 
 def load(path: Path, text: str):

@@ -203,16 +203,18 @@ def write_profiles(result, path) -> None:
     write_atomic(path, P.to_npz(table, t, kernel) if str(path).lower().endswith(".npz") else P.to_csv(table, t, kernel))
 
 
-def _prepare_solver(args) -> None:
-    """The time loop to a compile helper if numba has not cached it (the thread count as the run will choose)."""
-    from sph.run import _threads
-    from sph.solver.backends import prepare_solver
+def _prepare_compile(args) -> None:
+    """A compile helper for what numba has not cached (:func:`sph.run.prepare_compile`), started before the
+    kernels are read: the thread count as the run will choose it, the first catalogue kernel as a hint."""
+    from sph.run import _threads, prepare_compile
 
     try:
         threads = _threads(args.threads, args.particles)
+        ids = list(PAPER_KERNELS) if args.paper else catalogue_ids(args)
     except KernelError:
         return  # the run reports it
-    prepare_solver(threads > 1)
+    first = None if (args.expr is not None or args.file) else (ids[0] if ids else "b-spline")
+    prepare_compile(threads > 1, first)
 
 
 def run(args) -> int:
@@ -224,7 +226,7 @@ def run(args) -> int:
     choice = target_choice(args)  # --target-error: sets the kernel, N and dt
     with precompile.session():  # a second process compiles what numba has not cached (sph.solver.precompile)
         if args.backend == "numba":
-            _prepare_solver(args)  # before the kernels are read: the helper starts at once
+            _prepare_compile(args)  # before the kernels are read: the helper starts at once
         kernels, options = _kernels(args), _options(args)
         results = [run_shocktube(k, **options) for k in kernels]
     summaries = [r.to_json() for r in results]
