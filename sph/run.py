@@ -132,8 +132,10 @@ def run_shocktube(kernel, *, particles: int = 400, h: float | None = None, dt: f
     t0 = time.perf_counter()
     helped = len(precompile.log())
     threads = _threads(threads, params["particles"])
-    if backend == "numba":
-        _prepare(kernel, threads > 1)
+    if backend == "numba" and precompile.enabled():
+        from kernelsym.numeric.codegen import generated
+
+        prepare_compile(threads > 1, new_kernel=not generated(kernel, 1))
     nk = numeric(kernel, 1)
     cut = cut_radius(nk, cutoff)
     est = limits.check(params, cut, backend, window, steps)  # sizes and ranges refused before anything is allocated
@@ -141,36 +143,22 @@ def run_shocktube(kernel, *, particles: int = 400, h: float | None = None, dt: f
         say(f"shock tube {kernel.id}: {steps} steps of about {est['pairs']:.3g} pairs, roughly "
             f"{est['seconds']:.0f} s (estimate)")
     physics = Physics(params["h"], cut * params["h"], params["gamma"], float(visc_alpha), float(visc_beta))
-    if backend == "numba" and precompile.enabled():
+    if backend == "numba":
         prepare_kernel(nk)
     result = _run(kernel, nk, cut, physics, params, steps, backend, window, threads, t0)
     result.summary["timing"]["compile_helper"] = precompile.log()[helped:]
     return result
 
 
-def prepare_compile(parallel: bool, kernel_id: str | None = None) -> None:
-    """Before the kernels are read (``sph shocktube``, in a compile session): the time loop to a helper if
-    numba has not cached it; else, when the catalogue kernel ``kernel_id`` has no generated module on disk
-    yet (a new kernel: SymPy will print it), a helper started now, which readies numba meanwhile."""
-    from kernelsym.numeric.generated import module_on_disk
-
-    if not precompile.enabled():
-        return
-    prepare_solver(parallel)
-    if kernel_id is not None and not module_on_disk(kernel_id, 1):
-        precompile.start()
-
-
-def _prepare(kernel, parallel: bool) -> None:
+def prepare_compile(parallel: bool, new_kernel: bool = False) -> None:
     """In a compile session (:mod:`sph.solver.precompile`, opened by ``sph shocktube``): the time loop to a
-    helper process if numba has not cached it; else, for a kernel SymPy has still to print, a helper
-    started now, to compile its force block later (it readies numba meanwhile)."""
-    from kernelsym.numeric.codegen import generated
-
+    helper process if numba has not cached it; else, for a kernel SymPy has still to print (``new_kernel``),
+    a helper started now, to compile its force block later (it readies numba meanwhile). Called before the
+    kernels are read (with a hint from the cache folder's file names) and again by :func:`run_shocktube`."""
     if not precompile.enabled():
         return
     prepare_solver(parallel)
-    if not generated(kernel, 1):
+    if new_kernel:
         precompile.start()
 
 

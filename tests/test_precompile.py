@@ -114,11 +114,11 @@ def test_helper_starts_early_for_a_kernel_not_yet_generated(monkeypatch, tmp_pat
     monkeypatch.setenv("KERNELSYM_CACHE", str(tmp_path))
     assert not module_on_disk("b-spline")
     with precompile.session():
-        prepare_compile(False, "b-spline")
+        prepare_compile(False, new_kernel=not module_on_disk("b-spline"))
         assert precompile._session["helper"] is not None
     (tmp_path / "k_b_spline_d1_0123456789ab.py").write_text("")
     assert module_on_disk("b-spline") and not module_on_disk("b-splines") and not module_on_disk("b-spline", 2)
     with precompile.session():
-        prepare_compile(False, None)  # a user kernel (--expr, --file): no hint, nothing started for it
+        prepare_compile(False)  # a kernel not known to be new: nothing started for it
         helper = precompile._session["helper"]
         assert helper is None or precompile.advance_job(False) in helper.sent

@@ -206,6 +206,7 @@ def write_profiles(result, path) -> None:
 def _prepare_compile(args) -> None:
     """A compile helper for what numba has not cached (:func:`sph.run.prepare_compile`), started before the
     kernels are read: the thread count as the run will choose it, the first catalogue kernel as a hint."""
+    from kernelsym.numeric.generated import module_on_disk
     from sph.run import _threads, prepare_compile
 
     try:
@@ -214,7 +215,7 @@ def _prepare_compile(args) -> None:
     except KernelError:
         return  # the run reports it
     first = None if (args.expr is not None or args.file) else (ids[0] if ids else "b-spline")
-    prepare_compile(threads > 1, first)
+    prepare_compile(threads > 1, new_kernel=first is not None and not module_on_disk(first, 1))
 
 
 def run(args) -> int:
