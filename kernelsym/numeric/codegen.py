@@ -53,7 +53,7 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from kernelsym.errors import KernelError
 from kernelsym.kernel import Kernel
-from kernelsym.numeric.generated import _cache_dir, cache_dir  # noqa: F401
+from kernelsym.numeric.generated import _cache_dir, cache_dir, is_module_file  # noqa: F401
 from kernelsym.numeric.generated import load as _load
 from kernelsym.numeric.generated import module_name as _module_name
 from kernelsym.outfiles import digest, read_verified, write_atomic, write_generated
@@ -425,8 +425,7 @@ def _indexed(index: Path, kernel: Kernel, dim: int) -> tuple[Path, str] | None:
         entry = index.read_text(encoding="utf-8").strip()
     except (OSError, UnicodeDecodeError):
         return None
-    prefix = _module_name(kernel.id, dim, "")
-    if not re.fullmatch(re.escape(prefix) + r"[0-9a-f]{12}\.py", entry):
+    if not is_module_file(entry, kernel.id, dim):
         return None
     path = cache_dir() / entry
     text = read_verified(path)

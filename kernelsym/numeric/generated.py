@@ -67,13 +67,17 @@ def module_name(kernel_id: str, dim: int, digest: str) -> str:
     return f"k_{re.sub(r'[^A-Za-z0-9]', '_', kernel_id)}_d{dim}_{digest[:12]}"
 
 
+def is_module_file(name: str, kernel_id: str, dim: int) -> bool:
+    """True when the file name ``name`` is that of a generated module of ``kernel_id`` in ``dim`` D."""
+    return re.fullmatch(re.escape(module_name(kernel_id, dim, "")) + r"[0-9a-f]{12}\.py", name) is not None
+
+
 def module_on_disk(kernel_id: str, dim: int = 1) -> bool:
     """True when the cache folder holds a generated module for ``kernel_id`` in ``dim`` D (of any generator
     version: a hint, read without SymPy and without the kernel; :func:`kernelsym.numeric.codegen.generated`
     is the exact answer)."""
-    stem = re.escape(module_name(kernel_id, dim, ""))
     try:
-        return any(re.fullmatch(stem + r"[0-9a-f]{12}\.py", p.name) for p in cache_dir().iterdir())
+        return any(is_module_file(p.name, kernel_id, dim) for p in cache_dir().iterdir())
     except (OSError, KernelError):
         return False
 

@@ -81,7 +81,6 @@ class Helper:
             stderr=subprocess.DEVNULL, text=True, bufsize=1)
         self.sent: set[str] = set()
         self.answers: dict[str, bool] = {}
-        self._pending = ""
 
     def send(self, job: str) -> bool:
         if "\n" in job:

@@ -75,54 +75,47 @@ def stages(kernel: str = "b-spline") -> dict:
 _CODE = "import json, sys; from sph.studies.compile_time import stages; print(json.dumps(stages(sys.argv[1])))"
 
 
-def _fresh_process(kernel: str, caches: str) -> dict:
+def _timed(args: list[str], caches: str, what: str, **env) -> tuple[str, float, float]:
+    """Run ``python ARGS`` with private caches under ``caches`` (and ``env``): (stdout, wall s, CPU s).
+
+    The CPU time is that of the process and of every child it waited for (a compile helper included)."""
+    import resource
+
     import sph
 
     here = os.path.dirname(os.path.dirname(os.path.abspath(sph.__file__)))  # this very package, not another copy
-    path = os.pathsep.join([here, *filter(None, [os.environ.get("PYTHONPATH")])])
     env = {**os.environ, "KERNELSYM_CACHE": os.path.join(caches, "kernelsym"),
-           "NUMBA_CACHE_DIR": os.path.join(caches, "numba"), "PYTHONPATH": path}
-    import resource
-
+           "NUMBA_CACHE_DIR": os.path.join(caches, "numba"),
+           "PYTHONPATH": os.pathsep.join([here, *filter(None, [os.environ.get("PYTHONPATH")])]), **env}
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    done = subprocess.run([sys.executable, "-c", _CODE, kernel], env=env, capture_output=True, text=True,
-                          timeout=900, check=False)
+    done = subprocess.run([sys.executable, *args], env=env, capture_output=True, text=True, timeout=900, check=False)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
-        raise RuntimeError(f"compile-time probe failed: {done.stderr.strip().splitlines()[-1:]}")
-    data = json.loads(done.stdout.strip().splitlines()[-1])
+        raise RuntimeError(f"{what} failed: {done.stderr.strip().splitlines()[-1:]}")
+    return done.stdout, wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def _fresh_process(kernel: str, caches: str) -> dict:
+    stdout, wall, cpu = _timed(["-c", _CODE, kernel], caches, "compile-time probe")
+    data = json.loads(stdout.strip().splitlines()[-1])
     data["process_wall_s"] = wall
-    data["process_cpu_s"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    data["process_cpu_s"] = cpu
     return data
 
 
 def _command(kernel: str, caches: str, helper: bool) -> dict:
     """Wall and CPU seconds of the whole ``python -m sph.cli shocktube KERNEL`` process (its helper included)."""
-    import resource
-
-    import sph
-
-    here = os.path.dirname(os.path.dirname(os.path.abspath(sph.__file__)))
-    env = {**os.environ, "KERNELSYM_CACHE": os.path.join(caches, "kernelsym"),
-           "NUMBA_CACHE_DIR": os.path.join(caches, "numba"), "SPH_COMPILE_HELPER": "1" if helper else "0",
-           "PYTHONPATH": os.pathsep.join([here, *filter(None, [os.environ.get("PYTHONPATH")])])}
     os.makedirs(caches, exist_ok=True)
     out = os.path.join(caches, "run.json")
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    start = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "sph.cli", "shocktube", kernel, "--json", out], env=env,
-                          capture_output=True, text=True, timeout=900, check=False)
-    wall = time.perf_counter() - start
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)  # includes the helper: its parent waits for it
-    if done.returncode != 0:
-        raise RuntimeError(f"sph shocktube {kernel} failed: {done.stderr.strip().splitlines()[-1:]}")
+    _, wall, cpu = _timed(["-m", "sph.cli", "shocktube", kernel, "--json", out], caches, f"sph shocktube {kernel}",
+                          SPH_COMPILE_HELPER="1" if helper else "0")
     with open(out, encoding="utf-8") as f:
         result = json.load(f)
     timing = result.pop("timing")
-    return {"wall_s": wall, "cpu_s": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime),
-            "compile_s": timing["compile_s"], "compile_helper": timing["compile_helper"], "result": result}
+    return {"wall_s": wall, "cpu_s": cpu, "compile_s": timing["compile_s"],
+            "compile_helper": timing["compile_helper"], "result": result}
 
 
 def _summary(runs: list[dict]) -> dict:
