@@ -131,12 +131,15 @@ def _cap(max_particles, sizes) -> str:
 def box_text(data: dict) -> str:
     """The box measurements as a readable report."""
     rows = [[str(r["particles"]), str(r["threads"]), f"{r['alpha']:g}", f"{r['neighbours']:.1f}", f"{r['run_s']:.3f}",
-             f"{r['ns_per_pair']:.1f}", f"{r['us_per_particle_step']:.3f}", f"{r['binning_share']:.3f}",
+             f"{r['ns_per_pair']:.1f}", f"{r['us_per_particle_step']:.3f}", f"{r['cpu_us_per_particle_step']:.3f}",
+             f"{r['builds']:g}", f"{r['search_share']:.3f}", f"{r['search_share_rebuilt']:.3f}",
              f"{r['distance_tests_per_pair']:.2f}"] for r in data["runs"] + data["neighbours"]]
     lines = [f"{data['dim']}D periodic box, {data['kernel']}, {data['steps']} steps per run "
-             f"({data['memory_per_particle_bytes']} bytes per particle)",
+             f"({data['memory_per_particle_bytes']} bytes per particle); neighbour lists with a skin of "
+             f"{data['skin']:g} c h, built again once a particle has moved {data['keep']:g} skins",
              table(rows, ["particles", "threads", "alpha", "neighbours", "run_s", "ns/pair", "us/particle-step",
-                          "binning", "tests/pair"])]
+                          "CPU us/particle-step", "builds", "search share", "search share (build step)",
+                          "tests/pair (build)"])]
     sc = data.get("scaling_n")
     if sc:
         lines.append(f"cost per particle-step at N = {sc['to']} over N = {sc['from']}: "
@@ -146,7 +149,8 @@ def box_text(data: dict) -> str:
         lines.append(f"box loops vs hand-written cell-list yardstick, N = {y['particles']}, {y['threads']} thread(s): "
                      f"{y['solver_ns_per_pair']:.1f} vs {y['yardstick_ns_per_pair']:.1f} ns/pair, "
                      f"ratio {y['ratio']:.3f}"
-                     f" (CPU-time ratio {y['cpu_ratio'] or float('nan'):.3f}; rho, a, de agree to {worst:.1e})")
+                     f" (CPU-time ratio {y['cpu_ratio'] or float('nan'):.3f}; rho, a, de agree to {worst:.1e}); "
+                     f"an evaluation that builds the lists: ratio {y['rebuilt_ratio']:.3f}")
     load = data["load"]
     lines.append(f"load averages {load['before']} before, {load['after']} after, on {load['cpu_count']} cores")
     return "\n".join(lines)

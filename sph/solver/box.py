@@ -30,14 +30,15 @@ STOPPED = 8
 
 def bytes_per_particle(dim: int, neighbours: float | None = None) -> int:
     """Memory of the numba backend per particle: the state x, v, a, vh (D each), e, m, rho, de, eh and the
-    cell-ordered copies xs, vs, accs (D each), es, ms, rhos, Ps, cs, des, nearest (float64); cell, order,
-    cell of sorted, npair (int64); x0 and one projection basis (D each, the scenes' observers); the neighbour
-    list (:func:`neighbour_slots` int32 entries) at ``neighbours`` per particle (default: the M4 spline's at
-    alpha = 1.3, the benchmarks' scene: 21.2 in 2D, 73.6 in 3D)."""
-    floats = 4 * dim + 5 + 3 * dim + 7 + 2 * dim
+    cell-ordered copies xs, vs, accs, xref (D each), es, ms, rhos, Ps, cs, des, nearest, moved (float64); cell,
+    order, cell of sorted, npair, listed (int64); x0 and one projection basis (D each, the scenes' observers); the
+    neighbour list (:func:`neighbour_slots` int32 entries at the neighbour number within c h + skin) at
+    ``neighbours`` per particle within c h (default: the M4 spline's at alpha = 1.3, the benchmarks' scene: 21.2
+    in 2D, 73.6 in 3D)."""
+    floats = 4 * dim + 5 + 4 * dim + 8 + 2 * dim
     if neighbours is None:
         neighbours = _BALL[dim] * 2.6 ** dim
-    return 8 * (floats + 4) + CELL_BYTES + 4 * neighbour_slots(neighbours)
+    return 8 * (floats + 5) + CELL_BYTES + 4 * neighbour_slots(neighbours * (1 + SKIN) ** dim)
 
 
 CELL_BYTES = 8
@@ -103,13 +104,21 @@ neighbour cells out per pair of cells; :func:`neighbour_table` writes them down 
 tests')."""
 
 
-def cells(lengths, reach: float) -> np.ndarray:
-    """Cells per axis, floor(SPAN L_a / reach) >= 1; refuses a box not wider than 2 reach (one image within reach)."""
+def cells(lengths, reach: float, radius: float | None = None) -> np.ndarray:
+    """Cells per axis, floor(SPAN L_a / radius) >= 1 (radius: the neighbour lists' reach, c h + skin; default
+    ``reach``); refuses a box not wider than 2 reach (one image within reach)."""
     lengths = np.asarray(lengths, dtype=float)
     if not np.all(lengths > 2 * reach):
         raise KernelError(f"the box ({' x '.join(f'{x:.4g}' for x in lengths)}) must be wider than twice the "
                           f"kernel's reach c h = {reach:.4g} on every axis: give more particles or a smaller alpha")
-    return np.maximum(np.floor(SPAN * lengths / reach), 1).astype(np.int64)
+    return np.maximum(np.floor(SPAN * lengths / (reach if radius is None else radius)), 1).astype(np.int64)
+
+
+SKIN = 0.1
+"""The neighbour lists' skin, a fraction of c h: they hold the pairs within (1 + SKIN) c h and are built again
+only once a particle has moved :data:`sph.solver.boxloops.KEEP` skins (0.045 c h) since the last build (a
+Verlet list). The cells' side is then at least (1 + SKIN) c h, and the lists are (1 + SKIN)^D longer than the
+pairs within reach (1.21 in 2D, 1.33 in 3D)."""
 
 
 _BALL = {2: math.pi, 3: 4 * math.pi / 3}
@@ -122,21 +131,28 @@ def neighbour_slots(neighbours: float) -> int:
 
 
 def neighbour_list(n: int, dim: int, lengths, reach: float) -> np.ndarray:
-    """The (N, slots) int32 neighbour lists of :func:`sph.solver.boxloops.density_pass` for n particles in the
-    box at reach c h (mean neighbours V_D (c h)^D n / volume)."""
+    """The (N, slots) int32 neighbour lists of :func:`sph.solver.boxloops.build_lists` for n particles in the
+    box at the lists' reach (c h + skin; mean neighbours V_D reach^D n / volume)."""
     if n * 32 >= 2 ** 31:
         raise KernelError(f"the box solver's neighbour lists hold at most {2 ** 31 // 32} particles, got {n}")
     mean = _BALL[dim] * reach ** dim * n / float(np.prod(lengths))
     return np.empty((n, neighbour_slots(mean)), dtype=np.int32)
 
 
+WORK = ("xs", "vs", "accs", "es", "ms", "rhos", "Ps", "css", "des", "nearest", "cell", "count", "start", "order",
+        "npair", "xref", "moved", "listed", "meta")
+"""The names of :func:`work_arrays`' buffers, in their order."""
+
+
 def work_arrays(n: int, dim: int, ncell: np.ndarray) -> tuple:
-    """The buffers of :func:`sph.solver.boxloops.derivatives`, allocated once per run (xs, vs, accs are (D, N))."""
+    """The buffers of :func:`sph.solver.boxloops.derivatives` (:data:`WORK`), allocated once per run (xs, vs,
+    accs, xref are (D, N)); ``meta`` = (lists built, builds so far, 0) starts at zero: the first evaluation
+    builds the lists."""
     f = np.empty
     total = int(np.prod(ncell))
     return (f((dim, n)), f((dim, n)), f((dim, n)), f(n), f(n), f(n), f(n), f(n), f(n), f(n),
             f(n, dtype=np.int64), f(total, dtype=np.int64), f(total + 1, dtype=np.int64), f(n, dtype=np.int64),
-            f(n, dtype=np.int64))
+            f(n, dtype=np.int64), f((dim, n)), f(n), f(n, dtype=np.int64), np.zeros(3, dtype=np.int64))
 
 
 def neighbour_table(ncell: np.ndarray, lengths: np.ndarray, span: int = SPAN) -> tuple[np.ndarray, np.ndarray]:
@@ -156,7 +172,8 @@ def neighbour_table(ncell: np.ndarray, lengths: np.ndarray, span: int = SPAN) ->
 class NumbaBox:
     """The numba backend bound to one kernel (normalised in D), box and particle count."""
 
-    def __init__(self, nk, lengths, h: float, reach: float, gamma: float, n: int, parallel: bool = False):
+    def __init__(self, nk, lengths, h: float, reach: float, gamma: float, n: int, parallel: bool = False,
+                 skin: float = SKIN):
         from sph.solver.boxgen import box_module
 
         if parallel:
@@ -165,15 +182,25 @@ class NumbaBox:
             numba.get_num_threads()  # starts the thread pool (see sph.solver.backends)
         self.module = box_module(nk, parallel)
         self.lengths = np.ascontiguousarray(lengths, dtype=float)
-        self.ncell = cells(self.lengths, reach)
         self.h, self.reach, self.gamma = float(h), float(reach), float(gamma)
+        self.radius = self.reach * (1.0 + float(skin))
+        if not 0.0 <= skin < 1.0:
+            raise KernelError(f"the neighbour lists' skin must be in [0, 1) of c h, got {skin}")
+        self.ncell = cells(self.lengths, self.reach, self.radius)
         self.work = work_arrays(n, nk.dim, self.ncell)
-        self.near = neighbour_list(n, nk.dim, self.lengths, self.reach)
+        self.near = neighbour_list(n, nk.dim, self.lengths, self.radius)
+
+    @property
+    def builds(self) -> int:
+        """How many times the neighbour lists were built (the cell sort and the search: every evaluation with
+        ``skin = 0``, rarely with the default :data:`SKIN`)."""
+        return int(self.work[WORK.index("meta")][1])
 
     def __call__(self, p: BoxState) -> tuple[int, float]:
         """One evaluation: fills p.rho, p.a, p.de; returns (pairs, smallest pair distance)."""
         pairs, close = self.module.derivatives(p.x, p.v, p.e, p.m, p.rho, p.a, p.de, self.work, self.near,
-                                               self.lengths, self.ncell, self.h, self.reach, self.gamma)
+                                               self.lengths, self.ncell, self.h, self.reach, self.radius,
+                                               self.gamma)
         return int(pairs), float(close)
 
     def advance(self, p: BoxState, dt: float, steps: int, x0, bases, stop_rms=math.inf, stop_near=0.0,
@@ -192,7 +219,7 @@ class NumbaBox:
             target = min(int(steps), state[0] + chunk)
             index, code, state = self.module.advance(p.x, p.v, p.e, p.m, p.rho, p.a, p.de, vh, eh, self.work,
                                                      self.near, self.lengths, self.ncell, self.h, self.reach,
-                                                     self.gamma, float(dt), target, x0, bases, record,
+                                                     self.radius, self.gamma, float(dt), target, x0, bases, record,
                                                      float(stop_rms), float(stop_near), state)
             if code != 0 or state[0] >= steps:
                 break
@@ -259,10 +286,12 @@ class ReferenceBox:
         return _outcome(done, pairs, lowest, index, code, dt), record[:done + 1]
 
 
-def make(backend: str, nk, lengths, h: float, reach: float, gamma: float, n: int, parallel: bool = False):
-    """The box backend ``backend`` (``numba`` or ``reference``) for ``n`` particles in the box ``lengths``."""
+def make(backend: str, nk, lengths, h: float, reach: float, gamma: float, n: int, parallel: bool = False,
+         skin: float = SKIN):
+    """The box backend ``backend`` (``numba`` or ``reference``) for ``n`` particles in the box ``lengths``
+    (``skin``: the numba backend's neighbour-list skin, a fraction of c h, :data:`SKIN`)."""
     if backend == "numba":
-        return NumbaBox(nk, lengths, h, reach, gamma, n, parallel)
+        return NumbaBox(nk, lengths, h, reach, gamma, n, parallel, skin)
     if backend == "reference":
         return ReferenceBox(nk, lengths, h, reach, gamma, n, parallel)
     raise KernelError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")

@@ -116,6 +116,32 @@ def gather(x, v, e, m, order, xs, vs, es, ms):
         ms[s] = m[i]
 
 
+@njit(cache=True, error_model="numpy", boundscheck=False, parallel=PARALLEL)
+def follow(x, v, e, m, order, lengths, xref, xs, vs, es, ms, moved):
+    """Copy the state into the cell order of the last build (:func:`gather`'s), each position as the image
+    nearest its position at the build, ``xref`` (so the images the lists name stay right when a particle was
+    wrapped across the box since); moved[s] = the squared displacement since the build."""
+    for s in prange(order.size):
+        i = order[s]
+        total = 0.0
+        for a in range(DIM):
+            La = lengths[a]
+            y = x[i, a]
+            d = y - xref[a, s]
+            if d > 0.5 * La:
+                y -= La
+                d -= La
+            elif d < -0.5 * La:
+                y += La
+                d += La
+            xs[a, s] = y
+            vs[a, s] = v[i, a]
+            total += d * d
+        es[s] = e[i]
+        ms[s] = m[i]
+        moved[s] = total
+
+
 @njit(cache=True, error_model="numpy", boundscheck=False, inline="always")
 def _wrapped(j, n):
     """(cell index j mod n, the image number m with j = (j mod n) + m n): the cell next door across the box,
@@ -150,19 +176,16 @@ def _cell_index(c, ncell):
 
 
 @njit(cache=True, error_model="numpy", boundscheck=False, parallel=PARALLEL)
-def density_pass(xs, ms, start, ncell, lengths, h, reach, rhos, npair, nearest, near):
-    """Eq. (13) in cell order: rhos[s] = m_s W(0) + sum_j m_j W_sj; npair[s] = neighbours (j != s) within c h,
-    nearest[s] = the smallest r_sj^2 (inf when alone), near[s, :npair[s]] = those neighbours (:func:`_listed`)
-    while they fit (the force pass searches again for a particle with more).
+def build_lists(xs, start, ncell, lengths, radius, near, listed):
+    """The neighbour lists (Verlet lists): near[s, :listed[s]] = every j != s with r_sj < ``radius`` (c h plus
+    the skin) as an entry j IMAGES + image (:func:`_listed`), while they fit; listed[s] counts them all (a
+    particle with more than the list holds is searched again when its list is read, :func:`_listed_again`).
 
     Cell by cell (over the threads), neighbour cell by neighbour cell (offsets -SPAN .. SPAN per axis, with the
     image offset that brings that cell next to this one: x_sj = x_s - offset - x_j, no test per pair), then
     particle by particle of the cell: the indices and offsets are worked out once per pair of cells.
     """
-    hinv = 1.0 / h
-    norm = hinv ** DIM
-    w0 = kernel_w(0.0) * norm
-    reach2 = reach * reach
+    radius2 = radius * radius
     slots = near.shape[1]
     n0, n1, n2, L0, L1, L2, span2 = _grid(ncell, lengths)
     for c in prange(n0 * n1 * n2):
@@ -171,9 +194,7 @@ def density_pass(xs, ms, start, ncell, lengths, h, reach, rhos, npair, nearest, 
             continue
         i0, i1, i2 = _cell_index(c, ncell)
         for s in range(first, last):
-            rhos[s] = 0.0
-            npair[s] = 0
-            nearest[s] = math.inf
+            listed[s] = 0
         for o0 in range(-SPAN, SPAN + 1):
             k0, m0 = _wrapped(i0 + o0, n0)
             for o1 in range(-SPAN, SPAN + 1):
@@ -187,9 +208,7 @@ def density_pass(xs, ms, start, ncell, lengths, h, reach, rhos, npair, nearest, 
                         y0 = xs[0, s] - m0 * L0
                         y1 = xs[1, s] - m1 * L1
                         y2 = xs[2, s] - m2 * L2 if DIM == 3 else 0.0
-                        rho = 0.0
-                        count = npair[s]
-                        close = nearest[s]
+                        count = listed[s]
                         for j in range(j0, j1):
                             d0 = y0 - xs[0, j]
                             d1 = y1 - xs[1, j]
@@ -197,17 +216,58 @@ def density_pass(xs, ms, start, ncell, lengths, h, reach, rhos, npair, nearest, 
                             if DIM == 3:
                                 d2 = y2 - xs[2, j]
                                 r2 += d2 * d2
-                            if r2 < reach2 and j != s:
-                                rho += ms[j] * kernel_w(math.sqrt(r2) * hinv)
+                            if r2 < radius2 and j != s:
                                 if count < slots:
                                     near[s, count] = j * IMAGES + image
                                 count += 1
-                                close = min(close, r2)
-                        rhos[s] += rho
-                        npair[s] = count
-                        nearest[s] = close
-        for s in range(first, last):
-            rhos[s] = ms[s] * w0 + rhos[s] * norm
+                        listed[s] = count
+
+
+@njit(cache=True, error_model="numpy", boundscheck=False)
+def image_shifts(lengths):
+    """shifts[image] = (m0 L0, m1 L1, m2 L2): the offsets of the 27 images an entry names (:func:`_listed`)."""
+    shifts = np.zeros((IMAGES, 3))
+    for image in range(27):
+        shifts[image, 0] = (image // 9 - 1) * lengths[0]
+        shifts[image, 1] = ((image // 3) % 3 - 1) * lengths[1]
+        if DIM == 3:
+            shifts[image, 2] = (image % 3 - 1) * lengths[2]
+    return shifts
+
+
+@njit(cache=True, error_model="numpy", boundscheck=False, parallel=PARALLEL)
+def density_pass(xs, ms, near, listed, xref, start, ncell, lengths, shifts, h, reach, radius, rhos, npair,
+                 nearest):
+    """Eq. (13) in cell order over the neighbour lists: rhos[s] = m_s W(0) + sum_j m_j W_sj over the listed j
+    within c h (in list order), npair[s] = how many, nearest[s] = the smallest r_sj^2 of those (inf when alone)."""
+    hinv = 1.0 / h
+    norm = hinv ** DIM
+    w0 = kernel_w(0.0) * norm
+    reach2 = reach * reach
+    slots = near.shape[1]
+    for s in prange(xs.shape[1]):
+        entries = near[s] if listed[s] <= slots else _listed_again(s, xref, start, ncell, lengths, radius,
+                                                                    listed[s])
+        x0, x1 = xs[0, s], xs[1, s]
+        x2 = xs[2, s] if DIM == 3 else 0.0
+        rho = 0.0
+        count = 0
+        close = math.inf
+        for k in range(listed[s]):
+            j, image = _listed(entries[k])
+            d0 = (x0 - shifts[image, 0]) - xs[0, j]
+            d1 = (x1 - shifts[image, 1]) - xs[1, j]
+            r2 = d0 * d0 + d1 * d1
+            if DIM == 3:
+                d2 = (x2 - shifts[image, 2]) - xs[2, j]
+                r2 += d2 * d2
+            if r2 < reach2:
+                rho += ms[j] * kernel_w(math.sqrt(r2) * hinv)
+                count += 1
+                close = min(close, r2)
+        rhos[s] = ms[s] * w0 + rho * norm
+        npair[s] = count
+        nearest[s] = close
 
 
 @njit(cache=True, error_model="numpy", boundscheck=False, parallel=PARALLEL)
@@ -223,42 +283,39 @@ def eos(rhos, es, Ps, css, gamma):
 def _listed(entry):
     """(j, image) of an entry of the neighbour list, j IMAGES + image: the neighbour's cell-order index and
     its image ((m0 + 1) 3 + m1 + 1) 3 + m2 + 1, m_a = -1, 0 or 1 the image number per axis (its offset is
-    ``shifts[image]``, see :func:`force_pass`)."""
+    ``shifts[image]``, :func:`image_shifts`)."""
     return entry >> 5, entry & 31
 
 
 @njit(cache=True, error_model="numpy", boundscheck=False, parallel=PARALLEL)
-def force_pass(xs, vs, ms, Ps, start, ncell, lengths, h, reach, accs, des, npair, near):
+def force_pass(xs, vs, ms, Ps, near, listed, xref, start, ncell, lengths, shifts, h, reach, radius, accs, des):
     """Eqs. (14)-(15) in cell order: accs[:, s] = -sum_j m_j (P_s + P_j) grad_s W_sj,
-    des[s] = 1/2 sum_j m_j (P_s + P_j) v_sj . grad_s W_sj, over the neighbours the density pass listed
-    (``near``, in the order it found them); a particle with more neighbours than the list holds has its
-    list searched again (:func:`_listed_again`, the same entries)."""
+    des[s] = 1/2 sum_j m_j (P_s + P_j) v_sj . grad_s W_sj, over the listed j within c h (in list order; a
+    particle whose list did not fit has it searched again, :func:`_listed_again`, the same entries)."""
     hinv = 1.0 / h
     gnorm = hinv ** (DIM + 1)
+    reach2 = reach * reach
     slots = near.shape[1]
-    shifts = np.zeros((IMAGES, 3))  # shifts[image] = (m0 L0, m1 L1, m2 L2): the offsets of the 27 images
-    for image in range(27):
-        shifts[image, 0] = (image // 9 - 1) * lengths[0]
-        shifts[image, 1] = ((image // 3) % 3 - 1) * lengths[1]
-        if DIM == 3:
-            shifts[image, 2] = (image % 3 - 1) * lengths[2]
     for s in prange(xs.shape[1]):
-        listed = near[s] if npair[s] <= slots else _listed_again(s, xs, start, ncell, lengths, reach, npair[s])
+        entries = near[s] if listed[s] <= slots else _listed_again(s, xref, start, ncell, lengths, radius,
+                                                                    listed[s])
+        x0, x1 = xs[0, s], xs[1, s]
+        x2 = xs[2, s] if DIM == 3 else 0.0
         v0, v1 = vs[0, s], vs[1, s]
         v2 = vs[2, s] if DIM == 3 else 0.0
         Psi = Ps[s]
         a0 = a1 = a2 = 0.0
         de = 0.0
-        for k in range(npair[s]):
-            j, image = _listed(listed[k])
-            d0 = (xs[0, s] - shifts[image, 0]) - xs[0, j]
-            d1 = (xs[1, s] - shifts[image, 1]) - xs[1, j]
+        for k in range(listed[s]):
+            j, image = _listed(entries[k])
+            d0 = (x0 - shifts[image, 0]) - xs[0, j]
+            d1 = (x1 - shifts[image, 1]) - xs[1, j]
             r2 = d0 * d0 + d1 * d1
             d2 = 0.0
             if DIM == 3:
-                d2 = (xs[2, s] - shifts[image, 2]) - xs[2, j]
+                d2 = (x2 - shifts[image, 2]) - xs[2, j]
                 r2 += d2 * d2
-            if r2 > 0.0:
+            if r2 < reach2 and r2 > 0.0:
                 r = math.sqrt(r2)
                 f = ms[j] * (Psi + Ps[j]) * kernel_dw(r * hinv) / r
                 a0 -= f * d0
@@ -276,10 +333,11 @@ def force_pass(xs, vs, ms, Ps, start, ncell, lengths, h, reach, accs, des, npair
 
 
 @njit(cache=True, error_model="numpy", boundscheck=False)
-def _listed_again(s, xs, start, ncell, lengths, reach, count):
-    """The ``count`` entries of particle s's neighbour list, searched again in the density pass's order (its
-    cell found by bisection of ``start``), for a particle whose list did not fit."""
-    reach2 = reach * reach
+def _listed_again(s, xref, start, ncell, lengths, radius, count):
+    """The ``count`` entries of particle s's neighbour list, searched again as :func:`build_lists` found them
+    (at the positions of the build, ``xref``; its cell found by bisection of ``start``), for a particle whose
+    list did not fit."""
+    radius2 = radius * radius
     n0, n1, n2, L0, L1, L2, span2 = _grid(ncell, lengths)
     lo, hi = 0, n0 * n1 * n2
     while hi - lo > 1:
@@ -289,7 +347,7 @@ def _listed_again(s, xs, start, ncell, lengths, reach, count):
         else:
             hi = mid
     i0, i1, i2 = _cell_index(lo, ncell)
-    listed = np.empty(count, dtype=np.int32)
+    entries = np.empty(count, dtype=np.int32)
     k = 0
     for o0 in range(-SPAN, SPAN + 1):
         k0, m0 = _wrapped(i0 + o0, n0)
@@ -300,32 +358,64 @@ def _listed_again(s, xs, start, ncell, lengths, reach, count):
                 cc = (k0 * n1 + k1) * n2 + k2
                 image = ((m0 + 1) * 3 + m1 + 1) * 3 + m2 + 1
                 for j in range(start[cc], start[cc + 1]):
-                    d0 = (xs[0, s] - m0 * L0) - xs[0, j]
-                    d1 = (xs[1, s] - m1 * L1) - xs[1, j]
+                    d0 = (xref[0, s] - m0 * L0) - xref[0, j]
+                    d1 = (xref[1, s] - m1 * L1) - xref[1, j]
                     r2 = d0 * d0 + d1 * d1
                     if DIM == 3:
-                        d2 = (xs[2, s] - m2 * L2) - xs[2, j]
+                        d2 = (xref[2, s] - m2 * L2) - xref[2, j]
                         r2 += d2 * d2
-                    if r2 < reach2 and j != s:
-                        listed[k] = j * IMAGES + image
+                    if r2 < radius2 and j != s:
+                        entries[k] = j * IMAGES + image
                         k += 1
-    return listed
+    return entries
+
+
+KEEP = 0.45
+"""The lists are kept while every particle has moved less than KEEP times the skin since they were built: no
+pair can then have come from beyond c h + skin to within c h (two particles close by at most 2 KEEP < 1 skins;
+the 10 % left over is far more than the round-off of the distances)."""
+
+
+@njit(cache=True, error_model="numpy", boundscheck=False)
+def rebuild(x, v, e, m, work, near, lengths, ncell, radius):
+    """Bin the particles into cells, copy the state into cell order and build the neighbour lists afresh."""
+    xs, vs, accs, es, ms, rhos, Ps, css, des, nearest, cell, count, start, order, npair, xref, moved, listed, \
+        meta = work
+    bin_cells(x, lengths, ncell, cell, count, start, order)
+    gather(x, v, e, m, order, xs, vs, es, ms)
+    xref[:, :] = xs
+    build_lists(xs, start, ncell, lengths, radius, near, listed)
+    meta[0] = 1
+    meta[1] += 1
 
 
 @njit(cache=True, error_model="numpy", boundscheck=False, parallel=PARALLEL)
-def derivatives(x, v, e, m, rho, acc, de, work, near, lengths, ncell, h, reach, gamma):
+def derivatives(x, v, e, m, rho, acc, de, work, near, lengths, ncell, h, reach, radius, gamma):
     """rho, dv/dt, de/dt of every particle at (x, v, e) (original order; positions inside the box).
 
-    ``work`` = (xs, vs, accs, es, ms, rhos, Ps, css, des, nearest, cell, count, start, order, npair), the
-    buffers of :func:`sph.solver.box.work_arrays`; ``near`` (N, slots) int32, the neighbour lists
-    (:func:`sph.solver.box.neighbour_list`). Returns (pairs, smallest pair distance).
+    ``work`` = (xs, vs, accs, es, ms, rhos, Ps, css, des, nearest, cell, count, start, order, npair, xref,
+    moved, listed, meta), the buffers of :func:`sph.solver.box.work_arrays`; ``near`` (N, slots) int32, the
+    neighbour lists (:func:`sph.solver.box.neighbour_list`) of the pairs within ``radius`` = c h + skin. The
+    lists (and the cell order) are built afresh when ``meta[0]`` is 0 or a particle has moved more than
+    :data:`KEEP` skins since the last build (``meta[1]`` counts the builds); the sums go over the listed pairs
+    within c h. Returns (pairs, smallest pair distance).
     """
-    xs, vs, accs, es, ms, rhos, Ps, css, des, nearest, cell, count, start, order, npair = work
-    bin_cells(x, lengths, ncell, cell, count, start, order)
-    gather(x, v, e, m, order, xs, vs, es, ms)
-    density_pass(xs, ms, start, ncell, lengths, h, reach, rhos, npair, nearest, near)
+    xs, vs, accs, es, ms, rhos, Ps, css, des, nearest, cell, count, start, order, npair, xref, moved, listed, \
+        meta = work
+    fresh = meta[0] == 0
+    if not fresh:
+        follow(x, v, e, m, order, lengths, xref, xs, vs, es, ms, moved)
+        worst = 0.0
+        for s in range(moved.size):
+            worst = max(worst, moved[s])
+        keep = KEEP * (radius - reach)
+        fresh = not worst < keep * keep
+    if fresh:
+        rebuild(x, v, e, m, work, near, lengths, ncell, radius)
+    shifts = image_shifts(lengths)
+    density_pass(xs, ms, near, listed, xref, start, ncell, lengths, shifts, h, reach, radius, rhos, npair, nearest)
     eos(rhos, es, Ps, css, gamma)
-    force_pass(xs, vs, ms, Ps, start, ncell, lengths, h, reach, accs, des, npair, near)
+    force_pass(xs, vs, ms, Ps, near, listed, xref, start, ncell, lengths, shifts, h, reach, radius, accs, des)
     pairs = 0
     close = math.inf
     n = x.shape[0]
@@ -385,7 +475,7 @@ def _observe(x, x0, lengths, bases, row):
 
 
 @njit(cache=True, error_model="numpy", boundscheck=False, parallel=PARALLEL)
-def advance(x, v, e, m, rho, acc, de, vh, eh, work, near, lengths, ncell, h, reach, gamma, dt, steps,
+def advance(x, v, e, m, rho, acc, de, vh, eh, work, near, lengths, ncell, h, reach, radius, gamma, dt, steps,
             x0, bases,
             record, stop_rms, stop_near, state):
     """The leapfrog of :mod:`sph.solver.integrate` in the box, all in compiled code, until ``steps`` steps are done.
@@ -401,7 +491,7 @@ def advance(x, v, e, m, rho, acc, de, vh, eh, work, near, lengths, ncell, h, rea
     n = x.shape[0]
     nb = bases.shape[0]
     if phase == 0:
-        more, close = derivatives(x, v, e, m, rho, acc, de, work, near, lengths, ncell, h, reach, gamma)
+        more, close = derivatives(x, v, e, m, rho, acc, de, work, near, lengths, ncell, h, reach, radius, gamma)
         pairs += more
         lowest = min(lowest, close)
         _observe(x, x0, lengths, bases, record[0])
@@ -418,7 +508,7 @@ def advance(x, v, e, m, rho, acc, de, vh, eh, work, near, lengths, ncell, h, rea
             eh[i] = e[i] + 0.5 * dt * de[i]
             e[i] = eh[i] + 0.5 * dt * de[i]
         wrap(x, lengths)
-        more, close = derivatives(x, v, e, m, rho, acc, de, work, near, lengths, ncell, h, reach, gamma)
+        more, close = derivatives(x, v, e, m, rho, acc, de, work, near, lengths, ncell, h, reach, radius, gamma)
         for i in prange(n):
             for a in range(DIM):
                 v[i, a] = vh[i, a] + 0.5 * dt * acc[i, a]

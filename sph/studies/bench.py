@@ -218,16 +218,24 @@ def _box_scene(nk, dim: int, n: int, alpha: float, seed: int = 1):
     return params, p
 
 
-def _box_solver(nk, params, threads: int):
+def _box_solver(nk, params, threads: int, skin: float | None = None):
     import numba
 
-    from sph.solver.box import make
+    from sph.solver.box import SKIN, make
     from sph.solver.truncation import cut_radius
 
     numba.set_num_threads(threads)
     h = params["alpha"]
     return make("numba", nk, params["lengths"], h, cut_radius(nk) * h, params["gamma"], params["particles"],
-                threads > 1)
+                threads > 1, SKIN if skin is None else skin)
+
+
+def _rebuilt(solver, p):
+    """One evaluation that builds the neighbour lists afresh (as after a move of more than the skin allows)."""
+    from sph.solver.box import WORK
+
+    solver.work[WORK.index("meta")][0] = 0
+    return solver(p)
 
 
 def _candidates(solver) -> float:
@@ -247,32 +255,46 @@ def _candidates(solver) -> float:
 def box_run(nk, dim: int, n: int, alpha: float, threads: int, steps: int, repeats: int) -> dict:
     """Full time steps of the box (the compiled loop) at about n particles: us per particle-step, ns per pair,
     the binning's share of an evaluation and the distance tests per pair."""
+    from sph.solver.box import WORK
+
     params, p = _box_scene(nk, dim, n, alpha)
     solver = _box_solver(nk, params, threads)
     x0 = p.x.copy()
     none = np.zeros((0, len(p.x), dim))
     solver.advance(p, 0.01, 1, x0, none)  # compiles / loads, and fills the buffers
-    walls, cpus, pairs = [], [], 0
+    walls, cpus, pairs, builds = [], [], 0, []
     for _ in range(repeats):
+        before = solver.builds
         w, c = time.perf_counter(), time.process_time()
         outcome, _ = solver.advance(p, 0.01, steps, x0, none)
         walls.append(time.perf_counter() - w)
         cpus.append(time.process_time() - c)
         pairs = outcome.pairs
+        builds.append(solver.builds - before)
     run_s = statistics.median(walls)
     evaluations = steps + 1  # the loop evaluates once at its start
-    module, work = solver.module, solver.work
-    xs, vs, accs, es, ms, rhos, Ps, css, des, nearest, cell, count, start, order, npair = work
-    binning, _ = _timed(lambda: (module.bin_cells(p.x, solver.lengths, solver.ncell, cell, count, start, order),
-                                 module.gather(p.x, p.v, p.e, p.m, order, xs, vs, es, ms)), repeats)
+    module, work = solver.module, dict(zip(WORK, solver.work, strict=True))
+    binning, _ = _timed(lambda: (module.bin_cells(p.x, solver.lengths, solver.ncell, work["cell"], work["count"],
+                                                  work["start"], work["order"]),
+                                 module.gather(p.x, p.v, p.e, p.m, work["order"], work["xs"], work["vs"],
+                                               work["es"], work["ms"])), repeats)
+    _rebuilt(solver, p)
+    rebuild, _ = _timed(lambda: module.rebuild(p.x, p.v, p.e, p.m, solver.work, solver.near, solver.lengths,
+                                               solver.ncell, solver.radius), repeats)
     one, _ = _timed(lambda: solver(p), repeats)
     n = params["particles"]
+    per_evaluation = statistics.median(builds) / evaluations
     return {"particles": n, "dim": dim, "alpha": alpha, "threads": threads, "steps": steps,
             "neighbours": pairs / evaluations * 2 / n, "run_s": run_s, "cpu_s": statistics.median(cpus),
             "ns_per_pair": run_s * 1e9 / pairs, "us_per_particle_step": run_s * 1e6 / (n * evaluations),
             "cpu_us_per_particle_step": statistics.median(cpus) * 1e6 / (n * evaluations),
             "cpu_over_run": statistics.median(cpus) / run_s,
-            "binning_share": binning / one, "distance_tests_per_pair": _candidates(solver) / (2 * pairs / evaluations),
+            "binning_share": binning / (one + rebuild),
+            "distance_tests_per_pair": _candidates(solver) / (2 * pairs / evaluations),
+            "list_entries_per_pair": float(np.sum(work["listed"])) / (2 * pairs / evaluations),
+            "builds": statistics.median(builds), "rebuild_s": rebuild,
+            "search_share_rebuilt": rebuild / (one + rebuild),
+            "search_share": rebuild * per_evaluation / (one + rebuild * per_evaluation),
             "evaluation_s": one}
 
 
@@ -285,18 +307,22 @@ def box_yardstick(nk, dim: int, n: int, threads: int, repeats: int) -> dict:
     pairs, _ = solver(p)
     evaluate = boxyardstick.make(dim, threads > 1)
     rho, acc, de = np.empty_like(p.rho), np.empty_like(p.a), np.empty_like(p.de)
-    from sph.solver.box import neighbour_table
+    from sph.solver.box import cells, neighbour_table
 
-    around, shift = neighbour_table(solver.ncell, solver.lengths)
-    args = (p.x, p.v, p.e, p.m, rho, acc, de, solver.lengths, solver.ncell, around, shift, solver.h, solver.gamma)
+    ncell = cells(solver.lengths, solver.reach)  # the yardstick's own cells, of side >= c h (no skin)
+    around, shift = neighbour_table(ncell, solver.lengths)
+    args = (p.x, p.v, p.e, p.m, rho, acc, de, solver.lengths, ncell, around, shift, solver.h, solver.gamma)
     yard_pairs = evaluate(*args)  # compiles
     diff = {name: float(np.max(np.abs(mine - theirs)) / np.max(np.abs(mine)))
             for name, mine, theirs in (("rho", p.rho, rho), ("a", p.a, acc), ("de", p.de, de))}
     solver_s, solver_cpu = _timed(lambda: solver(p), repeats)
     yard_s, yard_cpu = _timed(lambda: evaluate(*args), repeats)
+    built_s, built_cpu = _timed(lambda: _rebuilt(solver, p), repeats)
     return {"particles": params["particles"], "threads": threads, "pairs": pairs, "yardstick_pairs": int(yard_pairs),
             "solver_ns_per_pair": solver_s * 1e9 / pairs, "yardstick_ns_per_pair": yard_s * 1e9 / pairs,
             "ratio": solver_s / yard_s, "cpu_ratio": solver_cpu / yard_cpu if yard_cpu > 0 else None,
+            "rebuilt_ns_per_pair": built_s * 1e9 / pairs, "rebuilt_ratio": built_s / yard_s,
+            "rebuilt_cpu_ratio": built_cpu / yard_cpu if yard_cpu > 0 else None,
             "max_relative_difference": diff}
 
 
@@ -347,9 +373,10 @@ def measure_box(kernel="b-spline", dim: int = 3, steps: int = 3, max_particles: 
         for t in sorted({1, most}):
             say(f"bench: {dim}D box against the hand-written yardstick, N = {n_yard}, {t} thread(s)")
             yard[f"{t}_thread" + ("s" if t > 1 else "")] = box_yardstick(nk, dim, n_yard, t, max(repeats, 3))
-    from sph.solver.box import bytes_per_particle
+    from sph.solver.box import SKIN, bytes_per_particle
+    from sph.solver.boxloops import KEEP
 
     return {"kernel": nk.kernel_id, "dim": dim, "runs": runs, "scaling_n": scaling, "neighbours": neighbours,
             "yardstick": yard, "repeats": repeats, "steps": steps,
-            "memory_per_particle_bytes": bytes_per_particle(dim),
+            "memory_per_particle_bytes": bytes_per_particle(dim), "skin": SKIN, "keep": KEEP,
             "load": {"before": load_before, "after": _load(), "cpu_count": os.cpu_count()}}
