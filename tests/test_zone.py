@@ -136,3 +136,51 @@ def test_json_keys():
     assert len(data["k_at_min"]) == 3 and data["branch_at_min"] in ("longitudinal", "transverse")
     assert zone(M4, 1.3, 3, "fcc").to_json() == data  # deterministic
     assert json.loads(json.dumps(data)) == data  # plain Python numbers: the standard library writes it
+
+
+def _same(a, b) -> bool:
+    """Two zone() outcomes identical: the JSON of a Zone bit for bit (floats compared exactly), or the same
+    UndefinedRelation reason."""
+    if isinstance(a, UndefinedRelation) or isinstance(b, UndefinedRelation):
+        return isinstance(a, UndefinedRelation) and isinstance(b, UndefinedRelation) and a.reason == b.reason
+    return json.dumps(a.to_json()) == json.dumps(b.to_json())
+
+
+def _one_by_one(kernel, alphas, dim, lattice, decide=None):
+    out = []
+    for a in alphas:
+        try:
+            out.append(zone(kernel, a, dim, lattice, decide=decide))
+        except UndefinedRelation as exc:
+            out.append(exc)
+    return out
+
+
+@pytest.mark.parametrize("kernel_id, dim, lattice, alphas, decide", [
+    ("b-spline", 1, "line", (0.4, 1.0, 1.3, 1.85, 2.45), None),   # 0.4: no neighbour inside the support
+    ("quadric-2", 1, "line", (0.9, 1.0, 1.05), None),             # 1.0: W' jumps at a lattice point
+    ("gaussian", 1, "line", (1.0, 2.0), None),                    # infinite support (the cut-off sum)
+    ("thrice", 1, "line", (0.95, 1.1), "stable"),                 # the CLI's bisection questions
+    ("b-spline", 2, "hex", (1.0, 1.3), None),
+    ("b-spline", 2, "square", (1.2, 1.3), "pairs"),
+    ("wendland-c4-3d", 3, "fcc", (1.0, 1.3), None),
+])
+def test_zones_are_zone_alpha_by_alpha_bit_for_bit(kernel_id, dim, lattice, alphas, decide):
+    """zones() refines all alphas in lockstep with batched evaluations: each alpha's Zone must be exactly the
+    one zone() gives alone (BLAS sums per zone, row by row work batched), and an undefined alpha its reason."""
+    nk = numeric(catalogue.get(kernel_id), dim)
+    together = D.zones(nk, list(alphas), dim, lattice, decide=decide)
+    alone = _one_by_one(nk, alphas, dim, lattice, decide)
+    assert all(_same(a, b) for a, b in zip(together, alone, strict=True))
+    assert any(isinstance(z, D.Zone) for z in together)
+
+
+def test_zones_raises_the_first_error_and_reports_progress():
+    """A KernelError other than an undefined relation (here: the lattice sum reaches too far) is raised, as a
+    loop of zone() calls would; progress lines name each alpha and the refinement."""
+    lines = []
+    D.zones(M4, [1.3, 1.4], 1, progress=lines.append)
+    assert lines[:2] == ["alpha = 1.3 (1/2)", "alpha = 1.4 (2/2)"] and any("refining" in t for t in lines[2:])
+    with pytest.raises(D.KernelError, match="too far"):
+        D.zones(M4, [1.3, 50.0], 3)
+    assert D.zones(M4, [0.3, 0.4], 1) and all(isinstance(z, UndefinedRelation) for z in D.zones(M4, [0.3, 0.4], 1))

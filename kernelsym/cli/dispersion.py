@@ -184,18 +184,17 @@ class _Ticker:
 
 def _scan(nk, alphas, dim, lattice, gamma, tick=lambda text: None):
     """Zone results over the alphas: (results, ranges) with undefined alphas reported, not raised."""
-    from kernelsym.numeric.dispersion import UndefinedRelation, bisected_runs, unstable_intervals, zone
+    from kernelsym.numeric.dispersion import UndefinedRelation, bisected_runs, unstable_intervals, zone, zones
 
     results, good = [], []
     undefined = []
-    for n, a in enumerate(alphas):
-        tick(f"{nk.kernel_id} alpha = {a:g} ({n + 1}/{len(alphas)})")
-        try:
-            z = zone(nk, a, dim, lattice, gamma)
-        except UndefinedRelation as exc:
-            undefined.append((a, exc.reason))
+    for a, z in zip(alphas, zones(nk, alphas, dim, lattice, gamma, progress=lambda text: tick(f"{nk.kernel_id} "
+                                                                                            f"{text}")),
+                    strict=True):
+        if isinstance(z, UndefinedRelation):
+            undefined.append((a, z.reason))
             results.append({"kernel": nk.kernel_id, "alpha": a, "lattice": lattice.name, "defined": False,
-                            "undefined": exc.reason})
+                            "undefined": z.reason})
             continue
         good.append(z)
         results.append({**z.to_json(), "defined": True})

@@ -737,6 +737,35 @@ def _dft_scan(t: _Terms, lattice, n: int, gamma: float):
     return np.array(k), d / (gamma * np.sum(k**2, axis=1))[:, None, None]
 
 
+def _dft_scans_line(ts: list[_Terms], lattice, n: int, gamma: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """:func:`_dft_scan` of several 1D zones with the same n, their DFTs in one call: the terms are formed for
+    all points at once (elementwise: the same bits), each zone's sum of H over its points and its transform
+    (one row of the batch) are those of the zone alone."""
+    from scipy.fft import rfft
+
+    flat, k = _dft_wedge(lattice.name, n)
+    size = [t.x.shape[0] for t in ts]
+    x, r = np.concatenate([t.x for t in ts]), np.concatenate([t.r for t in ts])
+    w1, w2 = np.concatenate([t.w1 for t in ts]), np.concatenate([t.w2 for t in ts])
+    s0 = np.repeat([t.s0 for t in ts], size)
+    ints = np.rint(x @ np.linalg.inv(lattice.basis)).astype(np.int64) % n
+    u = x / r[:, None]
+    grad = w1[:, None] * u / s0[:, None]
+    w1r = w1 / r
+    hess = ((w2 - w1r)[:, None, None] * u[:, :, None] * u[:, None, :] + w1r[:, None, None] * np.eye(1)[None]) \
+        / s0[:, None, None]
+    coeff = np.concatenate([grad, hess[:, :, 0]], axis=1)  # (points, 2)
+    arrays = np.zeros((len(ts), 2, n))
+    np.add.at(arrays, (np.repeat(np.arange(len(ts)), size)[:, None], np.arange(2)[None, :], ints), coeff)
+    spectrum = rfft(arrays, axis=2)[:, :, flat]
+    edges = np.concatenate([[0], np.cumsum(size)])
+    total = np.array([coeff[lo:hi][:, 1:].sum(axis=0)[0] for lo, hi in zip(edges[:-1], edges[1:], strict=True)])
+    s1 = -spectrum[:, 0].imag
+    d = (gamma - 2.0) * s1 * s1 + 2.0 * (total[:, None] - spectrum[:, 1].real)
+    d = d / (gamma * np.sum(k**2, axis=1))[None, :]
+    return [(np.array(k), row[:, None, None]) for row in d]
+
+
 def _quantities(m: np.ndarray, k: np.ndarray) -> dict:
     """The scan's quantities from the scaled matrices m at k: lowest ratio, longitudinal, lowest transverse
     (+inf in 1D), ratio |k|^2 (omega^2 d^2 / c^2, whose minimum is the fastest growth)."""
@@ -756,19 +785,84 @@ def _unit_rows(k: np.ndarray) -> np.ndarray:
     return np.where(norm > 0, k / np.where(norm > 0, norm, 1.0), e)
 
 
-class _Objective:
-    """The scan's quantities at many k at once: lowest ratio, longitudinal, lowest transverse, ratio |k|^2."""
+_QUANTITIES = ("lowest", "longitudinal", "transverse", "growth")
 
-    def __init__(self, parts, gamma, lattice):
+
+class _Objective:
+    """The scan's quantities at many k at once, for one zone or several (one lattice, one gamma): lowest ratio,
+    longitudinal, lowest transverse, ratio |k|^2.
+
+    ``parts`` holds each zone's lattice sums (:func:`_sum_parts`). The rows of k come in blocks, one per zone
+    (``blocks``: (zone, rows) in row order; default all rows the first zone's). The sums are matrix products,
+    one call per block on a fresh copy of its rows: BLAS's sums depend on how many rows a call has and where a
+    row sits in it (a row's dot product changes in the last bit), so each zone's numbers are bit for bit those
+    of that zone computed alone. What runs on all blocks at once works row by row (the zone reduction, the
+    eigen-decompositions: the same bits in any batch)."""
+
+    def __init__(self, parts: list, gamma, lattice):
         self.parts, self.gamma, self.lattice = parts, gamma, lattice
 
-    def all(self, k: np.ndarray):
+    def all(self, k: np.ndarray, blocks=None) -> dict:
         """The quantities at k (rows), each k first moved into the first zone: D(k) is periodic in the
         reciprocal lattice, the ratio (divided by |k|^2) and the longitudinal label are those of the zone's k."""
         k = self.lattice.zone_reduce(k)
         k = np.where(np.sum(k**2, axis=1)[:, None] >= _LONG_WAVE**2, k,  # near the origin: the long-wave limit
                      _LONG_WAVE * _unit_rows(k))
-        return _quantities(_scaled_matrix(self.parts, k, self.gamma), k)
+        blocks = ((0, k.shape[0]),) if blocks is None else blocks
+        if k.shape[1] == 1:
+            return _quantities(_scaled_line(self.parts, k, blocks, self.gamma), k)
+        m = np.empty((k.shape[0],) + (k.shape[1],) * 2)
+        lo = 0
+        for z, rows in blocks:
+            if rows:
+                m[lo:lo + rows] = _scaled_matrix(self.parts[z], k[lo:lo + rows].copy(), self.gamma)
+            lo += rows
+        return _quantities(m, k)
+
+    def stacked(self, k: np.ndarray, blocks=None) -> np.ndarray:
+        """:meth:`all` as one array (4, rows), the quantities in the order of _QUANTITIES."""
+        out = self.all(k, blocks)
+        return np.stack([out[name] for name in _QUANTITIES])
+
+
+def _scaled_line(parts: list, k: np.ndarray, blocks, gamma: float) -> np.ndarray:
+    """:func:`_scaled_matrix` in 1D for the blocks of several zones, the same bits with fewer numpy calls: the
+    phases k x_l (one product each: exact in any batch), their sines and the products with grad W and H are
+    formed for all rows at once against the longest zone's points (the others' are a prefix of them); only the
+    sums over the points (BLAS, whose last bit depends on the call's shape) run per block, on a fresh copy of
+    exactly the rows and points :func:`_scaled_matrix` would pass."""
+    longest = max((parts[z][0] for z, rows in blocks if rows), key=len, default=np.zeros((0, 1)))
+    if any(rows > _CHUNK or not np.array_equal(parts[z][0], longest[:len(parts[z][0])]) for z, rows in blocks
+           if rows):
+        m, lo = np.empty((k.shape[0], 1, 1)), 0  # not prefixes (or a chunked block): zone by zone
+        for z, rows in blocks:
+            if rows:
+                m[lo:lo + rows] = _scaled_matrix(parts[z], k[lo:lo + rows].copy(), gamma)
+            lo += rows
+        return m
+    half = 0.5 * (k @ longest.T)
+    s, c = np.sin(half), np.cos(half)
+    sc, ss = 2.0 * s * c, 2.0 * s * s
+    s1, s2u = np.empty((k.shape[0], 1)), np.empty((k.shape[0], 1))
+    lo = 0
+    for z, rows in blocks:
+        _, grad, hess = parts[z]
+        if rows:
+            p = grad.shape[0]
+            s1[lo:lo + rows, 0] = sc[lo:lo + rows, :p].copy() @ grad[:, 0]
+            s2u[lo:lo + rows, 0] = ss[lo:lo + rows, :p].copy() @ hess[:, 0]
+        lo += rows
+    d = (gamma - 2.0) * s1[:, :, None] * s1[:, None, :] + 2.0 * s2u[:, :, None]
+    return d / (gamma * np.sum(k**2, axis=1))[:, None, None]
+
+
+def _blocks(owner: np.ndarray, size: int = 1) -> list[tuple[int, int]]:
+    """(zone, rows) for each run of equal zone indices in ``owner`` (``size`` rows per entry)."""
+    if owner.size == 0:
+        return []
+    cut = np.flatnonzero(np.diff(owner)) + 1
+    starts, ends = np.concatenate([[0], cut]), np.concatenate([cut, [owner.size]])
+    return [(int(owner[s]), int(e - s) * size) for s, e in zip(starts, ends, strict=True)]
 
 
 def _starts(values: np.ndarray, k: np.ndarray, spacing: float, count: int) -> list[np.ndarray]:
@@ -814,7 +908,7 @@ def _newton(coef: np.ndarray, dim: int) -> np.ndarray:
     return out
 
 
-def _refine(objective: _Objective, jobs: list[tuple[str, np.ndarray]], spacing: float) -> list[tuple]:
+def _refine(objective: _Objective, jobs: list[tuple[int, str, np.ndarray]], spacings, progress=None) -> list[tuple]:
     """Local minima of each job's quantity (key, start k), all jobs in one batch per step.
 
     Each job evaluates the 3^D - 1 neighbours of its point at its step (first half a grid spacing) and the
@@ -828,32 +922,43 @@ def _refine(objective: _Objective, jobs: list[tuple[str, np.ndarray]], spacing: 
     has a kink) the fit fails and the neighbours still lead down. The quantities are evaluated at the zone's
     image of k (:meth:`_Objective.all`) and are symmetric under the point group, so the search is
     unconstrained.
-    Returns (k, value) per job.
+    ``jobs`` are (zone, key, start k), ordered by zone, ``spacings`` each zone's grid spacing: the zones of one
+    :func:`zones` call refine in lockstep, every step's wave vectors evaluated in one batch, each zone's
+    arithmetic that of the zone alone (:class:`_Objective`; the quadratic fits one matrix product per zone).
+    ``progress(text)``, if given, is called every step. Returns (k, value) per job.
     """
     if not jobs:
         return []
-    dim = jobs[0][1].size
+    dim = jobs[0][2].size
     stencil, pinv = _stencil(dim)
-    keys = [key for key, _ in jobs]
-    pos = np.array([k for _, k in jobs], dtype=float)
-    first = objective.all(pos)
-    val = np.array([first[key][i] for i, key in enumerate(keys)])
-    step = np.full(len(jobs), 0.5 * spacing)
+    size = stencil.shape[0]
+    owner = np.array([z for z, _, _ in jobs])
+    kind = np.array([_QUANTITIES.index(key) for _, key, _ in jobs])
+    pos = np.array([k for _, _, k in jobs], dtype=float)
+    val = objective.stacked(pos, _blocks(owner))[kind, np.arange(len(jobs))]
+    step = np.array([0.5 * spacings[z] for z in owner])
     for _ in range(200):
         active = np.flatnonzero(step > _STEP_TOL)
         if active.size == 0:
             break
+        if progress is not None:
+            progress(f"refining, {active.size} of {len(jobs)} minima still moving")
+        blocks, rows = _blocks(owner[active]), np.arange(active.size)
         cand = pos[active][:, None, :] + step[active][:, None, None] * stencil[None, :, :]
-        out = objective.all(cand.reshape(-1, dim))
-        values = np.stack([out[keys[i]].reshape(active.size, -1)[row] for row, i in enumerate(active)])
-        coef = np.hstack([val[active][:, None], values]) @ pinv.T
+        out = objective.stacked(cand.reshape(-1, dim), [(z, n * size) for z, n in blocks])
+        values = out.reshape(len(_QUANTITIES), active.size, size)[kind[active], rows]
+        fit = np.hstack([val[active][:, None], values])
+        coef = np.empty((active.size, pinv.shape[0]))
+        lo = 0
+        for _, n in blocks:  # one product per zone, on a fresh copy: the zone's own bits (see _Objective)
+            coef[lo:lo + n] = fit[lo:lo + n].copy() @ pinv.T
+            lo += n
         delta = _newton(coef, dim)
         usable = np.all(np.isfinite(delta), axis=1) & (np.max(np.abs(np.nan_to_num(delta, nan=9.0)), axis=1) <= 2)
         newton = pos[active] + step[active][:, None] * np.nan_to_num(delta)
-        nout = objective.all(newton)
-        nval = np.where(usable, np.array([nout[keys[i]][row] for row, i in enumerate(active)]), np.inf)
+        nval = np.where(usable, objective.stacked(newton, blocks)[kind[active], rows], np.inf)
         j = np.argmin(values, axis=1)
-        low = values[np.arange(active.size), j]
+        low = values[rows, j]
         for row, i in enumerate(active):
             # less is round-off or the truncation (1e-10 of the terms); a positive minimum is wanted to 1e-3 only
             gain = 1e-9 + (1e-3 if val[i] > 0 else 1e-12) * abs(val[i])
@@ -869,8 +974,13 @@ def _refine(objective: _Objective, jobs: list[tuple[str, np.ndarray]], spacing: 
 
 def _report_k(lattice, k: np.ndarray) -> tuple[float, ...]:
     """k moved into the first zone and its irreducible wedge (rounded to 12 digits, -0 as 0)."""
-    k = lattice.wedge_representative(lattice.zone_reduce(k[None, :]))[0]
-    return tuple(float(v) + 0.0 for v in np.round(k, 12))
+    return _report_ks(lattice, k[None, :])[0]
+
+
+def _report_ks(lattice, ks: np.ndarray) -> list[tuple[float, ...]]:
+    """:func:`_report_k` of each row of ``ks`` (both steps work row by row: the same bits in any batch)."""
+    k = lattice.wedge_representative(lattice.zone_reduce(ks))
+    return [tuple(float(v) + 0.0 for v in row) for row in np.round(k, 12)]
 
 
 def _check_defined(t: _Terms, nk, alpha: float, lattice) -> None:
@@ -905,64 +1015,152 @@ def zone(kernel, alpha: float, dim: int, lattice=None, gamma: float = 1.4, decid
 
     ``decide="stable"`` or ``"pairs"`` (the CLI's bisection of alpha edges): only that verdict is wanted, so a
     branch is refined only where the scan has not decided it (its minimum in [-1e-9, 0.05)); the other values
-    of such a Zone may be the scan's.
+    of such a Zone may be the scan's. Many alphas at once: :func:`zones` (the same numbers, faster).
+    """
+    [out] = zones(kernel, [alpha], dim, lattice, gamma, decide)
+    if isinstance(out, UndefinedRelation):
+        raise out
+    return out
+
+
+@dataclass(eq=False)
+class _Work:
+    """One alpha's share of a :func:`zones` call: its terms, scan and the best values found so far."""
+
+    index: int
+    alpha: float
+    t: _Terms
+    n: int
+    spacing: float
+    grid: np.ndarray = None
+    scan: dict = None
+    best: dict = field(default_factory=dict)
+    jobs: int = 0
+
+
+def zones(kernel, alphas, dim: int, lattice=None, gamma: float = 1.4, decide: str | None = None,
+          progress=None) -> list:
+    """:func:`zone` at each of ``alphas``, computed together: per alpha its :class:`Zone`, or the
+    :class:`UndefinedRelation` (returned, not raised) that :func:`zone` raises there. Any other KernelError is
+    raised, that of the first alpha where one occurs (as a loop of :func:`zone` calls would).
+
+    The numbers are bit for bit those of one :func:`zone` call per alpha: the same scan and refinement, but the
+    zones refine in lockstep, each step's wave vectors of all zones evaluated in one batch (:class:`_Objective`),
+    so the Python and numpy overhead of a step (about 1 ms, most of a 1D zone's time) is paid once for all
+    alphas. ``progress(text)``, if given, is called per alpha while scanning and per refinement round.
     """
     from kernelsym.numeric.lattices import neighbours_for_alpha
 
     lat = _lattice(lattice, dim)
     nk = _numeric_for(kernel, dim)
-    try:
-        t = _terms(nk.dw_array, nk.d2w_array, nk.support, alpha, dim, gamma, nk.w_array, nk.knots, _q_cut(nk),
-                   lat.points)
-    except KernelError as exc:
-        raise KernelError(f"{nk.kernel_id}: {exc}") from None
-    alpha, gamma = float(alpha), float(gamma)
-    _check_defined(t, nk, alpha, lat)
-    n = _dft_size(t, lat)
-    spacing = float(np.linalg.norm(lat.reciprocal(), axis=1).max()) / n
-    k_dft, m_dft = _dft_scan(t, lat, n, gamma)
-    long_wave = _long_wave_samples(lat.name)
-    exact = _Objective(_sum_parts(t), gamma, lat)
-    grid = np.vstack([long_wave, k_dft])
-    scan = {key: np.concatenate([a, b]) for (key, a), b in
-            zip(exact.all(long_wave).items(), _quantities(m_dft, k_dft).values(), strict=True)}
-    objective = _Objective(_sum_parts(_truncated(t, _SEARCH_LEVEL)), gamma, lat)
     keys = [b for b in BRANCHES if dim > 1 or b == "longitudinal"] + ["growth"]
     wanted = {None: keys, "stable": BRANCHES, "pairs": ("longitudinal",)}[decide]
-    best, jobs = {}, []
-    for key in keys:
-        values = scan[key]
-        i = int(np.argmin(values))
-        best[key] = (grid[i], float(values[i]))
-        flat = float(np.max(values) - values[i]) <= 1e-12
-        low = values[i] < (0.0 if key == "growth" else _REFINE_MARGIN)
-        undecided = decide is None or values[i] >= -STABLE_TOL
-        if key in wanted and low and undecided and not flat:
-            jobs += [(key, k0) for k0 in _starts(values, grid, spacing, _STARTS)]
-    refined = _refine(objective, jobs, spacing)
+    out: list = [None] * len(alphas)
+    work: list[_Work] = []
+    pending = []
+    b_max = float(np.linalg.norm(lat.reciprocal(), axis=1).max())
+    for i, alpha in enumerate(alphas):
+        if progress is not None:
+            progress(f"alpha = {alpha:g} ({i + 1}/{len(alphas)})")
+        try:
+            t = _terms(nk.dw_array, nk.d2w_array, nk.support, alpha, dim, gamma, nk.w_array, nk.knots,
+                       _q_cut(nk), lat.points)
+        except KernelError as exc:
+            raise KernelError(f"{nk.kernel_id}: {exc}") from None
+        try:
+            _check_defined(t, nk, float(alpha), lat)
+        except UndefinedRelation as exc:
+            out[i] = exc
+            continue
+        n = _dft_size(t, lat)
+        work.append(_Work(i, float(alpha), t, n, b_max / n))
+        if dim > 1:
+            pending.append((work[-1], _dft_scan(t, lat, n, float(gamma))))
+            if len(pending) == _SCAN_BATCH:
+                _scan_quantities(pending)
+                pending = []
+    if dim == 1:  # the 1D scans are small: all of one size in one transform
+        for n in sorted({w.n for w in work}):
+            group = [w for w in work if w.n == n]
+            _scan_quantities(list(zip(group, _dft_scans_line([w.t for w in group], lat, n, float(gamma)),
+                                      strict=True)))
+    _scan_quantities(pending)
+    if not work:
+        return out
+    gamma = float(gamma)
+    exact = _Objective([_sum_parts(w.t) for w in work], gamma, lat)
+    long_wave = _long_wave_samples(lat.name)
+    size = long_wave.shape[0]
+    lw = exact.all(np.tile(long_wave, (len(work), 1)), [(z, size) for z in range(len(work))])
+    for z, w in enumerate(work):
+        w.grid = np.vstack([long_wave, w.grid])
+        w.scan = {key: np.concatenate([lw[key][z * size:(z + 1) * size], w.scan[key]]) for key in _QUANTITIES}
+    jobs = []
+    for z, w in enumerate(work):
+        for key in keys:
+            values = w.scan[key]
+            i = int(np.argmin(values))
+            w.best[key] = (w.grid[i], float(values[i]))
+            flat = float(np.max(values) - values[i]) <= 1e-12
+            low = values[i] < (0.0 if key == "growth" else _REFINE_MARGIN)
+            undecided = decide is None or values[i] >= -STABLE_TOL
+            if key in wanted and low and undecided and not flat:
+                starts = _starts(values, w.grid, w.spacing, _STARTS)
+                jobs += [(z, key, k0) for k0 in starts]
+                w.jobs += len(starts)
+    search = _Objective([_sum_parts(_truncated(w.t, _SEARCH_LEVEL)) if w.jobs else None for w in work], gamma,
+                        lat)
+    refined = _refine(search, jobs, [w.spacing for w in work], progress)
     if refined:  # the search ran on truncated sums (1e-10 of the terms left out): re-evaluate with all
-        values = exact.all(np.array([k1 for k1, _ in refined]))
-        for (key, _), (k1, _), v1 in zip(jobs, refined, [values[key][i] for i, (key, _) in enumerate(jobs)],
-                                        strict=True):
-            if v1 < best[key][1]:
-                best[key] = (k1, float(v1))
-    k_lon, min_lon = best["longitudinal"]
-    k_tra, min_tra = best.get("transverse", (None, None))
+        owner = np.array([z for z, _, _ in jobs])
+        values = exact.all(np.array([k1 for k1, _ in refined]), _blocks(owner))
+        for i, ((z, key, _), (k1, _)) in enumerate(zip(jobs, refined, strict=True)):
+            if values[key][i] < work[z].best[key][1]:
+                work[z].best[key] = (k1, float(values[key][i]))
+    growing = [z for z, w in enumerate(work) if w.best["growth"][1] < 0]
+    g_at = exact.all(np.array([work[z].best["growth"][0] for z in growing]), [(z, 1) for z in growing]) \
+        if growing else {}
+    growth = {z: {"sigma": math.sqrt(-float(work[z].best["growth"][1])),
+                  "branch": "longitudinal" if g_at["longitudinal"][i] <= g_at["lowest"][i] else "transverse",
+                  "ratio": float(g_at["lowest"][i])} for i, z in enumerate(growing)}
+    for z, w in enumerate(work):
+        out[w.index] = _assemble(w, nk, lat, dim, gamma, growth.get(z), neighbours_for_alpha)
+    return out
+
+
+_SCAN_BATCH = 16  # zones per eigen-decomposition call of the scans (3D: up to ~20 000 wedge points each)
+
+
+def _scan_quantities(pending: list) -> None:
+    """The scan's quantities of several zones ((work, (k, matrices)) pairs) from one :func:`_quantities` call
+    (it works row by row: the same bits as one call per zone), kept on each work as grid and scan."""
+    if not pending:
+        return
+    q = _quantities(np.concatenate([m for _, (_, m) in pending]), np.concatenate([k for _, (k, _) in pending]))
+    start = 0
+    for w, (k, _) in pending:
+        w.grid, stop = k, start + k.shape[0]
+        w.scan = {key: q[key][start:stop] for key in _QUANTITIES}
+        start = stop
+
+
+def _assemble(w: _Work, nk, lat, dim: int, gamma: float, growth: dict | None, neighbours_for_alpha) -> Zone:
+    """The :class:`Zone` of one alpha from its best values (``growth`` without its k: added here)."""
+    k_lon, min_lon = w.best["longitudinal"]
+    k_tra, min_tra = w.best.get("transverse", (None, None))
     transverse_lowest = min_tra is not None and min_tra < min_lon
     low, k_low = (min_tra, k_tra) if transverse_lowest else (min_lon, k_lon)
     branch = "transverse" if transverse_lowest else "longitudinal"
-    growth = None
-    g_k, g_v = best["growth"]
-    if g_v < 0:
-        g_at = exact.all(g_k[None, :])
-        growth = {"sigma": math.sqrt(-float(g_v)), "k": list(_report_k(lat, g_k)),
-                  "branch": "longitudinal" if g_at["longitudinal"][0] <= g_at["lowest"][0] else "transverse",
-                  "ratio": float(g_at["lowest"][0])}
-    neighbours = neighbours_for_alpha(nk.support, dim, alpha) if math.isfinite(nk.support) else None
-    return Zone(nk.kernel_id, nk.name, dim, lat.name, alpha, gamma, neighbours, float(low), _report_k(lat, k_low),
+    ks = [k_low, k_lon] + ([] if k_tra is None else [k_tra]) + ([] if growth is None else [w.best["growth"][0]])
+    reported = _report_ks(lat, np.array(ks).reshape(-1, dim))
+    if growth is not None:
+        growth = {"sigma": growth["sigma"], "k": list(reported[-1]), "branch": growth["branch"],
+                  "ratio": growth["ratio"]}
+    neighbours = neighbours_for_alpha(nk.support, dim, w.alpha) if math.isfinite(nk.support) else None
+    return Zone(nk.kernel_id, nk.name, dim, lat.name, w.alpha, gamma, neighbours, float(low), reported[0],
                 branch, bool(np.linalg.norm(lat.zone_reduce(k_low[None, :])) < 1e-4), float(min_lon),
-                _report_k(lat, k_lon), None if min_tra is None else float(min_tra),
-                None if k_tra is None else _report_k(lat, k_tra),
-                growth, {"spacing": float(spacing), "dft": int(n), "points": int(grid.shape[0]),
-                         "reach": float(_effective_reach(t)), "lattice_points": int(t.x.shape[0]),
-                         "refined": len(jobs)})
+                reported[1], None if min_tra is None else float(min_tra),
+                None if k_tra is None else reported[2],
+                growth, {"spacing": float(w.spacing), "dft": int(w.n), "points": int(w.grid.shape[0]),
+                         "reach": float(_effective_reach(w.t)), "lattice_points": int(w.t.x.shape[0]),
+                         "refined": w.jobs})

@@ -38,6 +38,7 @@ BALL_VOLUME = {1: 2.0, 2: math.pi, 3: 4.0 * math.pi / 3.0}
 
 DEFAULT = {1: "line", 2: "square", 3: "sc"}
 _TOL = 1e-12
+_SAFE = 0.2
 
 
 @dataclass(frozen=True)
@@ -108,12 +109,20 @@ class Lattice:
         # the nearest point of the reciprocal lattice is within one cell of the rounded coordinates
         k -= np.round(k @ self.basis.T / (2 * np.pi)) @ b
         near = _near_shifts(self.name)
+        # a k with |k|^2 < 0.2 min|G|^2 is strictly nearer 0 than any G (by >= 50 % in |k - G|^2): it stays
+        todo = np.flatnonzero(np.sum(k**2, axis=1) >= _SAFE * np.min(np.sum(near[1:] ** 2, axis=1)))
         for _ in range(3):
-            cand = k[:, None, :] - near[None, :, :]
-            best = np.argmin(np.sum(cand**2, axis=2), axis=1)
-            if not np.any(best):
+            cand = k[todo, None, :] - near[None, :, :]
+            # |k - G|^2 summed axis by axis in order: np.sum(cand**2, axis=2) to the bit, several times faster
+            size = cand[:, :, 0] * cand[:, :, 0]
+            for a in range(1, self.dim):
+                size += cand[:, :, a] * cand[:, :, a]
+            best = np.argmin(size, axis=1)
+            moved = np.flatnonzero(best)
+            if moved.size == 0:
                 break
-            k = cand[np.arange(k.shape[0]), best]
+            k[todo[moved]] = cand[moved, best[moved]]
+            todo = todo[moved]  # the others are where they stay (the nearest point is 0)
         return k
 
     def in_zone(self, k, tol: float = 1e-9) -> np.ndarray:
