@@ -258,3 +258,26 @@ def test_pairing_somewhere_iff_a_negative_fourier_mode():
         nk = numeric(kernel, 1)
         pairs = any(not dispersion(nk, a).stable for a in alphas)
         assert pairs == (not fourier_sign(kernel, 1)["nonnegative"]), kernel.id
+
+
+def test_edges_bisected_together_are_those_bisected_one_by_one():
+    """bisected_runs_together (one call per round for all open edges, what the CLI asks zones()) gives the
+    runs of bisected_runs exactly: each edge sees the same answers. The bad set: three intervals of alpha, one
+    running off each end of the grid."""
+    from kernelsym.numeric.dispersion import bisected_runs, bisected_runs_together
+
+    def bad(a):
+        return a < 0.8123 or 1.4441 <= a <= 1.9007 or a > 2.6661
+
+    alphas = [round(0.7 + 0.1 * i, 12) for i in range(23)]
+    flags = [bad(a) for a in alphas]
+    asked = []
+
+    def bad_all(values):
+        asked.append(len(values))
+        return [bad(a) for a in values]
+
+    runs = bisected_runs_together(bad_all, alphas, flags, 1e-4)
+    assert runs == bisected_runs(bad, alphas, flags, 1e-4)
+    assert [[round(lo, 3), round(hi, 3)] for lo, hi in runs] == [[0.7, 0.812], [1.444, 1.901], [2.666, 2.9]]
+    assert max(asked) == 4 and len(asked) == 10  # four inner edges side by side, ten rounds (0.1 -> 1e-4)

@@ -184,7 +184,7 @@ class _Ticker:
 
 def _scan(nk, alphas, dim, lattice, gamma, tick=lambda text: None):
     """Zone results over the alphas: (results, ranges) with undefined alphas reported, not raised."""
-    from kernelsym.numeric.dispersion import UndefinedRelation, bisected_runs, unstable_intervals, zone, zones
+    from kernelsym.numeric.dispersion import UndefinedRelation, bisected_runs_together, unstable_intervals, zones
 
     results, good = [], []
     undefined = []
@@ -200,19 +200,19 @@ def _scan(nk, alphas, dim, lattice, gamma, tick=lambda text: None):
         results.append({**z.to_json(), "defined": True})
 
     def verdict(attribute):
-        def bad(a):
-            try:
-                z = zone(nk, a, dim, lattice, gamma, decide="stable" if attribute == "unstable" else attribute)
-            except UndefinedRelation:
-                return True  # no relation: never called stable
-            return not z.stable if attribute == "unstable" else getattr(z, attribute)
+        def bad(values):  # one zones() call per round of the bisection: every open edge's midpoint
+            found = zones(nk, values, dim, lattice, gamma, decide="stable" if attribute == "unstable" else attribute,
+                          progress=lambda text: tick(f"{nk.kernel_id} {attribute} edges: {text}"))
+            return [True if isinstance(z, UndefinedRelation)  # no relation: never called stable
+                    else not z.stable if attribute == "unstable" else getattr(z, attribute) for z in found]
         return bad
 
     ga = [z.alpha for z in good]
     info = {"unstable": unstable_intervals(ga, [1.0 if z.stable else -1.0 for z in good]),
-            "unstable_refined": bisected_runs(verdict("unstable"), ga, [not z.stable for z in good]),
+            "unstable_refined": bisected_runs_together(verdict("unstable"), ga, [not z.stable for z in good]),
             "pairs": unstable_intervals(ga, [-1.0 if z.pairs else 1.0 for z in good]),
-            "pairs_refined": (bisected_runs(verdict("pairs"), ga, [z.pairs for z in good]) if dim > 1 else None),
+            "pairs_refined": (bisected_runs_together(verdict("pairs"), ga, [z.pairs for z in good])
+                              if dim > 1 else None),
             "shear": unstable_intervals(ga, [-1.0 if z.shear_unstable else 1.0 for z in good]),
             "undefined": undefined}
     if dim == 1:  # one branch: pairing is instability, the same runs

@@ -54,7 +54,8 @@ import numpy as np
 from kernelsym.errors import KernelError
 
 __all__ = ["Dispersion", "Modes", "Ratio", "K_D", "dispersion", "lattice_modes", "modes", "ratio_from_derivatives",
-           "bisected_runs", "refined_intervals", "unstable_intervals", "zone", "Zone", "UndefinedRelation"]
+           "bisected_runs", "bisected_runs_together", "refined_intervals", "unstable_intervals", "zone", "zones",
+           "Zone", "UndefinedRelation"]
 
 K_D = np.pi * np.arange(1, 257) / 256
 """The default wavenumbers k d = pi j / 256, j = 1..256 (k d = pi: neighbours move in antiphase)."""
@@ -540,20 +541,31 @@ def refined_intervals(kernel, alphas, stable, dim: int = 1, gamma: float = 1.4, 
 def bisected_runs(bad, alphas: list[float], flags, tol: float = 1e-4) -> list[list[float]]:
     """The runs of grid alphas where ``flags`` is true, each inner edge bisected to ``tol`` with ``bad(alpha)``
     (true on the runs' side); the edges are the run's ends of the last brackets (:func:`refined_intervals`)."""
-    def edge(good, worse):
-        while abs(worse - good) > tol:
-            mid = round(0.5 * (good + worse), 12)
-            if bad(mid):
-                worse = mid
-            else:
-                good = mid
-        return worse
+    return bisected_runs_together(lambda values: [bad(a) for a in values], alphas, flags, tol)
 
-    runs = []
+
+def bisected_runs_together(bad_all, alphas: list[float], flags, tol: float = 1e-4) -> list[list[float]]:
+    """:func:`bisected_runs` with all edges bisected side by side: ``bad_all(alphas)`` answers one midpoint of
+    every edge still open per round (e.g. one :func:`zones` call). The same brackets and edges: each edge's
+    bisection sees the same answers, only asked in another order."""
+    alphas = list(alphas)
+    runs, edges = [], []  # edges: [run, side, good, worse]
     for lo, hi in unstable_intervals(alphas, [-1.0 if f else 1.0 for f in flags]):
         i, j = alphas.index(lo), alphas.index(hi)
-        runs.append([edge(alphas[i - 1], lo) if i > 0 else lo,
-                     edge(alphas[j + 1], hi) if j + 1 < len(alphas) else hi])
+        runs.append([lo, hi])
+        if i > 0:
+            edges.append([len(runs) - 1, 0, alphas[i - 1], lo])
+        if j + 1 < len(alphas):
+            edges.append([len(runs) - 1, 1, alphas[j + 1], hi])
+    while True:
+        open_ = [e for e in edges if abs(e[3] - e[2]) > tol]
+        if not open_:
+            break
+        mids = [round(0.5 * (e[2] + e[3]), 12) for e in open_]
+        for e, mid, worse in zip(open_, mids, bad_all(mids), strict=True):
+            e[3 if worse else 2] = mid
+    for run, side, _, worse in edges:
+        runs[run][side] = worse
     return runs
 
 
