@@ -16,7 +16,7 @@ from kernelsym.report import claims, make_report, pdf, render
 from kernelsym.report import data as D
 
 GOLDEN = Path(__file__).parent / "golden" / "report_small.tex"
-SMALL = ["report", "b-spline", "quadric-1", "--shocktube", "b-spline", "--particles", "400", "--no-pdf",
+SMALL = ["report", "b-spline", "quadric-1", "--shocktube", "b-spline", "--particles", "400", "--no-pdf", "--no-2d3d",
          "--no-figures", "--quiet"]
 FIXED_VERSIONS = {"python": "3.x", "kernelsym": "0.1.0", "sympy": "x", "numpy": "x", "numba": "x", "mpmath": "x",
                   "matplotlib": "x"}

@@ -57,6 +57,17 @@ def add_arguments(parser) -> None:
     parser.add_argument("--placement", choices=("cell", "edge", "liu"), default="cell",
                         help="shock-tube particle layout (default cell centres; liu: the paper's set-up, Liu & Liu's "
                              "code); the B-spline is shown in both cell and liu layouts either way")
+    level = parser.add_mutually_exclusive_group()
+    level.add_argument("--quick", dest="dehnen_aly", action="store_const", const="quick",
+                       help="the section 'Kernels in two and three dimensions' (Dehnen & Aly's claims) at its quick "
+                            "level: the relation for every kernel, simulations and cost for M4 and user kernels "
+                            "(the default)")
+    level.add_argument("--full", dest="dehnen_aly", action="store_const", const="full",
+                       help="that section at the paper's scale: every kernel simulated on sc, bcc and fcc, the cost "
+                            "of every kernel, the Gresho-Chan runs (minutes: see docs/dehnen-aly.md)")
+    level.add_argument("--no-2d3d", dest="dehnen_aly", action="store_const", const=None,
+                       help="leave that section out")
+    parser.set_defaults(dehnen_aly="quick")
     add_json_argument(parser)
 
 
@@ -121,7 +132,7 @@ def run(args) -> int:
                 orphans.reclaim(folder, also=STAGING)
         files = make_report(kernels, shock, out, pdf=args.pdf, figures=args.figures, particles=args.particles,
                             placement=args.placement, command=command, progress=None if args.quiet else say,
-                            warn=warn, export_dir=args.export)
+                            warn=warn, export_dir=args.export, dehnen_aly=args.dehnen_aly)
     emit_json(files.data, args.json)
     if not args.quiet:
         pages = files.data.get("output", {}).get("pages")

@@ -33,6 +33,7 @@ from pathlib import Path
 from kernelsym.report import claims as C
 from kernelsym.report import companions as CO
 from kernelsym.report import data as D
+from kernelsym.report import dehnen_aly as DA
 from kernelsym.report import stability as S
 from kernelsym.report.designed import data as designed_data
 
@@ -205,6 +206,30 @@ def _shocktubes(st: _Stages, kernels, particles: int, started, placement: str = 
     return runs, results
 
 
+def _dehnen_aly(st: _Stages, jobs: list, level: str, futures=None):
+    """The section "Kernels in two and three dimensions" (:mod:`kernelsym.report.dehnen_aly`): its tasks ran in the
+    workers when ``futures`` is given, else here. Returns ``(section data, measured)``; a task that failed is a
+    kernel entry with its error, never the report's end."""
+    t0 = time.perf_counter()
+    results = []
+    for i, (job, future) in enumerate(zip(jobs, futures or [None] * len(jobs), strict=True), start=1):
+        t1 = time.perf_counter()
+        try:
+            res = future.result() if future is not None else DA.kernel_task(job)
+        except Exception as exc:  # the worker died or the task did not pickle
+            res = exc
+        results.append(res)
+        for err in [] if isinstance(res, Exception) else res[0]["errors"]:
+            st.fail(None, "dehnen_aly", RuntimeError(f"{err['test']}: {err['message']}"), job[0].id)
+        if isinstance(res, Exception):
+            st.fail(None, "dehnen_aly", res, job[0].id)
+        st.say(f"dehnen_aly {i}/{len(jobs)}: {job[0].id} ({time.perf_counter() - t1:.1f} s)")
+    da, measured = DA.section([j[0] for j in jobs if not DA.is_user(j[0])], [j[0] for j in jobs if DA.is_user(j[0])],
+                              level, results)
+    st.timing["dehnen_aly_wait" if futures else "dehnen_aly_section"] = time.perf_counter() - t0
+    return da, {"level": level, **measured}
+
+
 #: the coarser grids every criteria claim is decided on again (its robustness to the grid step)
 CHECK_STEPS = (0.05, 0.1)
 
@@ -370,12 +395,13 @@ def _timing_tex(timing: dict) -> str:
     for kid, t in sorted(timing.get("per_kernel", {}).items()):
         if t.get("step_s") is not None:
             lines.append(rf"\expandafter\def\csname kscost@{kid}\endcsname{{{1e6 * t['step_s']:.0f}}}")
+    lines += DA.timing_macros(timing)
     return "\n".join(lines) + "\n"
 
 
 def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: bool = True, particles: int = 400,
                 placement: str = "cell", command: str | None = None, progress=None, warn=None,
-                export_dir=None) -> ReportFiles:
+                export_dir=None, dehnen_aly: str | None = None) -> ReportFiles:
     """Build, render and (where LaTeX is installed) compile the report into ``out_dir``.
 
     Parameters
@@ -403,6 +429,9 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
     export_dir : path, optional
         Where to write each kernel's Phantom module, C header and Python module
         (:func:`kernelsym.report.companions.write_exports`; listed in the data under ``exports``).
+    dehnen_aly : {"quick", "full"}, optional
+        The section "Kernels in two and three dimensions" (:mod:`kernelsym.report.dehnen_aly`) at that level;
+        None (the library's default) leaves it out. ``kernelsym report`` gives "quick" unless told otherwise.
     """
     from kernelsym.numeric.criteria import grid
     from kernelsym.outfiles import dumps, write_atomic
@@ -419,8 +448,18 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
     kernels = list(kernels) + [k for k in shock_kernels if k not in kernels]
     entries = [D.kernel_entry(k) for k in kernels]
     extra = [k for k in kernels if k not in shock_kernels] if shock_kernels else []  # every kernel through the tube
+    if dehnen_aly is not None and dehnen_aly not in DA.LEVELS:
+        from kernelsym.errors import KernelError
+
+        raise KernelError(f"dehnen_aly must be one of {', '.join(DA.LEVELS)} or None, got {dehnen_aly!r}")
+    da_jobs = DA.jobs(*DA.selected(kernels), dehnen_aly) if dehnen_aly else []
     early = (kernels, Path(tempfile.mkdtemp(prefix=".figures-", dir=out_dir))) if figures else None
     started = _start_shocktubes(shock_kernels, particles, placement, extra, kernels, early)
+    da_futures = None
+    if started and da_jobs:  # queued behind the zones and shock tubes: collected last
+        from sph.studies.pool import submit_all
+
+        da_futures = submit_all(started[0], DA.kernel_task, da_jobs)
     if early is not None:
         early = (*early, started[3]) if started else shutil.rmtree(early[1], ignore_errors=True)
     fig_paths, notes, fig7_runs = {}, {}, []
@@ -440,6 +479,7 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
             written += sorted((out_dir / "figures").glob(Path(stability_figure).stem + ".*"))
         runs, results = _shocktubes(st, shock_kernels, particles, started, placement, extra) \
             if shock_kernels else ([], [])
+        da_section = _dehnen_aly(st, da_jobs, dehnen_aly, da_futures) if da_jobs else None
     except BaseException:  # Ctrl-C, SIGTERM: stop the worker now instead of waiting for its runs
         if started:
             from sph.studies.pool import stop
@@ -483,6 +523,13 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
         st.say(f"export: {len([f for f in data['exports']['files'] if f['file']])} files in {export_dir} "
                f"({st.timing['export']:.1f} s)")
     data["claims"] = C.evaluate(data)
+    if da_section is not None:
+        da, measured = da_section
+        da["claims"] = DA.claims(da, entries, measured["cost"])
+        data["dehnen_aly"] = da
+        # the cost claim is a measurement: report.tex shows it through report-timing.tex (its macros)
+        st.timing["dehnen_aly"] = {**measured, "cost_claim": next(c for c in da["claims"]
+                                                                 if c["id"] == "da-cost-sublinear")}
     t0 = time.perf_counter()
     tex_path = out_dir / "report.tex"
     write_atomic(tex_path, R.render(data))

@@ -15,6 +15,7 @@ from importlib import resources
 
 from kernelsym.report import tables as T
 from kernelsym.report.companions import latex as companions_latex
+from kernelsym.report.dehnen_aly import latex as dehnen_aly_latex
 from kernelsym.report.designed import latex as designed_latex
 from kernelsym.report.latex import VERDICT_COLOUR, escape, expr, num, prose
 from kernelsym.report.stability import latex as stability_latex
@@ -593,5 +594,5 @@ def blocks(data: dict) -> dict[str, str]:
         "CRITERIA_FIGURES": _figures(data, fig7=False), "STABILITY": stability_latex(data),
         "SHOCKTUBE": T.shocktube(data, _figures(data, fig7=True)),
         "SHOCKTUBE_FIGURE": designed_latex(data), "CONVENTIONS": _conventions(data),
-        "FAILURES": _failures(data), "VERSIONS": T.versions(data),
+        "FAILURES": _failures(data), "VERSIONS": T.versions(data), "DEHNEN_ALY": dehnen_aly_latex(data),
     }

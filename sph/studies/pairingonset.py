@@ -41,6 +41,17 @@ T_END, NOISE, PARTICLES = 80.0, 1e-3, 512
 """The pairing scene's defaults: t_end in d sqrt(rho/p) (d/c = 0.85), displacements in d, the box's target N."""
 
 
+def one_line(exc: BaseException, limit: int = 300) -> str:
+    """An exception as one line of at most ``limit`` characters (a numba typing error spans dozens of lines, with
+    terminal colour codes)."""
+    import re
+
+    text = " ".join(re.sub(r"\x1b\[[0-9;]*m", "", str(exc)).split()) or type(exc).__name__
+    if not isinstance(exc, KernelError):
+        text = f"{type(exc).__name__}: {text}"
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
 def _kernel(kernel):
     from kernelsym import catalogue
 
@@ -221,7 +232,7 @@ def run_study(kernels=(), *, lattices=LATTICES, neighbours=None, relation_neighb
 
     def on_error(task, exc):
         return {"kernel": _kernel_id(task["kernel"]), "lattice": task["lattice"], "neighbours": task["neighbours"],
-                "clumped": None, "status": "error", "error": str(exc)}
+                "clumped": None, "status": "error", "error": one_line(exc)}
 
     rows = execute(run_task, tasks, workers=workers, scheduler=scheduler, on_result=on_result, on_error=on_error)
     rel = {}
