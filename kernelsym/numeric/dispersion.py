@@ -375,32 +375,68 @@ def _sum_parts(t: _Terms):
     return np.ascontiguousarray(x), np.asfortranarray(grad), np.asfortranarray(2.0 * hess[:, rows, cols] / t.s0)
 
 
-def _columns(m: np.ndarray, cols: np.ndarray) -> np.ndarray:
-    """m @ cols as one matrix-vector product per column: BLAS's threaded matrix-matrix product with so few
+def _columns(m: np.ndarray, cols: np.ndarray, out: np.ndarray) -> None:
+    """out = m @ cols as one matrix-vector product per column: BLAS's threaded matrix-matrix product with so few
     columns is up to 30 times slower on a loaded machine (measured: 15 ms against 0.5 ms for 312 x 257 x 12)."""
-    return np.stack([m @ cols[:, j] for j in range(cols.shape[1])], axis=1)
+    for j in range(cols.shape[1]):
+        out[:, j] = m @ cols[:, j]
 
 
-def _scaled_matrix(parts, k: np.ndarray, gamma: float) -> np.ndarray:
-    """D(k) / (c^2 |k|^2) (n, D, D) for wave vectors k (n, D): matrix products over the lattice points.
+def _sums(parts, k: np.ndarray, s1: np.ndarray, s2u: np.ndarray) -> None:
+    """S_1 and the upper triangle of S_2 (both / S_0) at the wave vectors k (n, D), into s1 (n, D) and s2u
+    (n, D(D+1)/2): matrix products over the lattice points, _CHUNK rows at a time.
 
     With s, c = sin, cos of half the phase: sin(k . x) = 2 s c and 1 - cos(k . x) = 2 s^2, exact to round-off
     also as |k| -> 0 (the long-wave limit)."""
     x, grad, hess = parts
-    dim = x.shape[1]
-    rows, cols = _triu(dim)
-    out = np.empty((k.shape[0], dim, dim))
     for i in range(0, k.shape[0], _CHUNK):
-        kk = k[i:i + _CHUNK]
-        half = 0.5 * (kk @ x.T)
+        half = 0.5 * (k[i:i + _CHUNK] @ x.T)
         s, c = np.sin(half), np.cos(half)
-        s1 = _columns(2.0 * s * c, grad)
-        s2u = _columns(2.0 * s * s, hess)
-        d = (gamma - 2.0) * s1[:, :, None] * s1[:, None, :]
-        d[:, rows, cols] += 2.0 * s2u
-        d[:, cols, rows] = d[:, rows, cols]
-        out[i:i + _CHUNK] = d / (gamma * np.sum(kk**2, axis=1))[:, None, None]
-    return out
+        _columns(2.0 * s * c, grad, s1[i:i + _CHUNK])
+        _columns(2.0 * s * s, hess, s2u[i:i + _CHUNK])
+
+
+def _matrices(s1: np.ndarray, s2u: np.ndarray, k: np.ndarray, gamma: float) -> np.ndarray:
+    """D(k) / (c^2 |k|^2) (n, D, D) from the sums (row by row: the same bits in any batch)."""
+    rows, cols = _triu(s1.shape[1])
+    d = (gamma - 2.0) * s1[:, :, None] * s1[:, None, :]
+    d[:, rows, cols] += 2.0 * s2u
+    d[:, cols, rows] = d[:, rows, cols]
+    return d / (gamma * np.sum(k**2, axis=1))[:, None, None]
+
+
+def _scaled_matrix(parts, k: np.ndarray, gamma: float) -> np.ndarray:
+    """D(k) / (c^2 |k|^2) (n, D, D) for wave vectors k (n, D): matrix products over the lattice points
+    (:func:`_sums`, :func:`_matrices`)."""
+    return _scaled_blocks([parts], k, ((0, k.shape[0]),), gamma)
+
+
+def _scaled_blocks(parts: list, k: np.ndarray, blocks, gamma: float, line: np.ndarray | None = None) -> np.ndarray:
+    """:func:`_scaled_matrix` for the blocks of several zones' rows (``blocks``: (zone, rows) in row order).
+
+    The sums over the points (BLAS, whose last bit depends on the call's shape) run per block on a fresh copy
+    of exactly the block's rows, so each zone's numbers are those of that zone alone; the matrices are then
+    formed for all rows at once. ``line`` (1D only): the longest zone's points when every zone's points are a
+    prefix of them; the phases k x_l (one product each: exact in any batch), their sines and cosines are then
+    formed for all rows at once, and only the two matrix-vector products run per block."""
+    n, dim = k.shape
+    s1, s2u = np.empty((n, dim)), np.empty((n, dim * (dim + 1) // 2))
+    batched = line is not None and all(rows <= _CHUNK for _, rows in blocks)
+    if batched:
+        half = 0.5 * (k @ line.T)
+        s, c = np.sin(half), np.cos(half)
+        sc, ss = 2.0 * s * c, 2.0 * s * s
+    lo = 0
+    for z, rows in blocks:
+        if rows and batched:
+            _, grad, hess = parts[z]
+            p = grad.shape[0]
+            s1[lo:lo + rows, 0] = sc[lo:lo + rows, :p].copy() @ grad[:, 0]
+            s2u[lo:lo + rows, 0] = ss[lo:lo + rows, :p].copy() @ hess[:, 0]
+        elif rows:
+            _sums(parts[z], k[lo:lo + rows].copy(), s1[lo:lo + rows], s2u[lo:lo + rows])
+        lo += rows
+    return _matrices(s1, s2u, k, gamma)
 
 
 def _decompose(m: np.ndarray, k: np.ndarray):
@@ -813,6 +849,12 @@ class _Objective:
 
     def __init__(self, parts: list, gamma, lattice):
         self.parts, self.gamma, self.lattice = parts, gamma, lattice
+        self.line = None  # 1D: the longest zone's points, when the others' are a prefix of them
+        if lattice.dim == 1:
+            points = [p[0] for p in parts if p is not None]
+            longest = max(points, key=len, default=None)
+            if longest is not None and all(np.array_equal(x, longest[:len(x)]) for x in points):
+                self.line = longest
 
     def all(self, k: np.ndarray, blocks=None) -> dict:
         """The quantities at k (rows), each k first moved into the first zone: D(k) is periodic in the
@@ -821,51 +863,12 @@ class _Objective:
         k = np.where(np.sum(k**2, axis=1)[:, None] >= _LONG_WAVE**2, k,  # near the origin: the long-wave limit
                      _LONG_WAVE * _unit_rows(k))
         blocks = ((0, k.shape[0]),) if blocks is None else blocks
-        if k.shape[1] == 1:
-            return _quantities(_scaled_line(self.parts, k, blocks, self.gamma), k)
-        m = np.empty((k.shape[0],) + (k.shape[1],) * 2)
-        lo = 0
-        for z, rows in blocks:
-            if rows:
-                m[lo:lo + rows] = _scaled_matrix(self.parts[z], k[lo:lo + rows].copy(), self.gamma)
-            lo += rows
-        return _quantities(m, k)
+        return _quantities(_scaled_blocks(self.parts, k, blocks, self.gamma, self.line), k)
 
     def stacked(self, k: np.ndarray, blocks=None) -> np.ndarray:
         """:meth:`all` as one array (4, rows), the quantities in the order of _QUANTITIES."""
         out = self.all(k, blocks)
         return np.stack([out[name] for name in _QUANTITIES])
-
-
-def _scaled_line(parts: list, k: np.ndarray, blocks, gamma: float) -> np.ndarray:
-    """:func:`_scaled_matrix` in 1D for the blocks of several zones, the same bits with fewer numpy calls: the
-    phases k x_l (one product each: exact in any batch), their sines and the products with grad W and H are
-    formed for all rows at once against the longest zone's points (the others' are a prefix of them); only the
-    sums over the points (BLAS, whose last bit depends on the call's shape) run per block, on a fresh copy of
-    exactly the rows and points :func:`_scaled_matrix` would pass."""
-    longest = max((parts[z][0] for z, rows in blocks if rows), key=len, default=np.zeros((0, 1)))
-    if any(rows > _CHUNK or not np.array_equal(parts[z][0], longest[:len(parts[z][0])]) for z, rows in blocks
-           if rows):
-        m, lo = np.empty((k.shape[0], 1, 1)), 0  # not prefixes (or a chunked block): zone by zone
-        for z, rows in blocks:
-            if rows:
-                m[lo:lo + rows] = _scaled_matrix(parts[z], k[lo:lo + rows].copy(), gamma)
-            lo += rows
-        return m
-    half = 0.5 * (k @ longest.T)
-    s, c = np.sin(half), np.cos(half)
-    sc, ss = 2.0 * s * c, 2.0 * s * s
-    s1, s2u = np.empty((k.shape[0], 1)), np.empty((k.shape[0], 1))
-    lo = 0
-    for z, rows in blocks:
-        _, grad, hess = parts[z]
-        if rows:
-            p = grad.shape[0]
-            s1[lo:lo + rows, 0] = sc[lo:lo + rows, :p].copy() @ grad[:, 0]
-            s2u[lo:lo + rows, 0] = ss[lo:lo + rows, :p].copy() @ hess[:, 0]
-        lo += rows
-    d = (gamma - 2.0) * s1[:, :, None] * s1[:, None, :] + 2.0 * s2u[:, :, None]
-    return d / (gamma * np.sum(k**2, axis=1))[:, None, None]
 
 
 def _blocks(owner: np.ndarray, size: int = 1) -> list[tuple[int, int]]:
