@@ -22,7 +22,31 @@ def add_arguments(parser) -> None:
                         help="constraints (repeatable or comma-separated): normalised (always), criterion2, "
                              "continuity=Ck, moment2=0, positive, fourier-nonnegative=D, dispersion-stable=A:B")
     parser.add_argument("--objective", metavar="EXPR", default="l1",
-                        help="l1, l2, l1+l2 or an expression in l1 and l2 (default l1)")
+                        help="l1, l2, l1+l2, a simulation (gresho: Gresho-Chan L1 of v_phi at t_end, 2D; glass: "
+                             "the relaxed glass's E0, 2D/3D) or an expression in them, e.g. 'gresho + 10*l1' "
+                             "(default l1)")
+    sim = parser.add_argument_group("simulation objectives (gresho, glass: docs/design.md, 'Design against dynamics')")
+    sim.add_argument("--dim", type=int, choices=(2, 3), default=None, help="the simulations' dimension (gresho: 2)")
+    sim.add_argument("--neighbours", metavar="N", type=float, default=None,
+                     help="the neighbour number the kernel is designed for, N = V_D (R alpha)^D (required)")
+    sim.add_argument("--particles", metavar="P", type=int, default=None,
+                     help="particles (gresho: a square, default 1600; glass: default 1024 in 2D, 4096 in 3D)")
+    sim.add_argument("--t-end", metavar="T", type=float, default=None, help="gresho's end time (default 1)")
+    sim.add_argument("--seeds", metavar="S", type=int, default=1,
+                     help="seeds 1..S of every candidate's start, averaged (common random numbers; default 1)")
+    sim.add_argument("--spread-seeds", metavar="M", type=int, default=3,
+                     help="seeds 1..M at the optimum and the compared kernels: the objective's spread (default 3)")
+    sim.add_argument("--budget", metavar="N", type=int, default=None,
+                     help="at most N candidate evaluations (each --seeds simulations per objective; default 40)")
+    sim.add_argument("--time", metavar="SECONDS", type=float, default=None,
+                     help="stop the search after SECONDS (between batches), keeping the best so far")
+    sim.add_argument("--compare", metavar="K1,K2", default=None,
+                     help="catalogue ids or kernel files to evaluate at the same settings and seeds (the family's "
+                          "catalogue members always are)")
+    sim.add_argument("--workers", metavar="K", type=int, default=1,
+                     help="worker processes for the simulations (default 1)")
+    sim.add_argument("--scheduler", metavar="HOST:PORT", default=None,
+                     help="run the simulations on a Dask cluster (the dask extra)")
     parser.add_argument("--step", metavar="DELTA", type=float, default=0.01,
                         help="grid spacing of the criteria, as in 'kernelsym criteria' (default 0.01)")
     parser.add_argument("--name", metavar="NAME", default="designed kernel", help="name of the designed kernel")
@@ -52,9 +76,11 @@ def summary(data: dict, out: str | None) -> str:
     lines = [f"family w(q) = {data['family']} on [0, {data['support']})", "",
              table(rows, ["parameter", "value", "how"]), "",
              f"objective {data['objective_name']} = {data['objective']:.6e} (l1 = {data['l1']:.6e}, "
-             f"l2 = {data['l2']:.6e}; kernelsym criteria of the result)", "",
+             f"l2 = {data['l2']:.6e}; kernelsym criteria of the result)" if not data.get("dynamics") else
+             f"l1 = {data['l1']:.6e}, l2 = {data['l2']:.6e} (kernelsym criteria of the result)", "",
              table(checks, ["constraint", "kind", "result", "checked by"]), "",
-             *_search_lines(data, search, rate)]
+             *(_search_lines(data, search, rate) if not data.get("dynamics") else [f"search: {search['method']}"]),
+             *_dynamics_lines(data)]
     if out:
         lines.append(f"wrote {out}")
     return "\n".join(lines)
@@ -74,15 +100,82 @@ def _search_lines(data: dict, search: dict, rate) -> list[str]:
     return lines
 
 
+def _compare(text: str | None) -> tuple:
+    """--compare K1,K2: catalogue ids as they are, kernel files (.toml) read into kernels."""
+    if not text:
+        return ()
+    out = []
+    for item in (t.strip() for t in text.split(",")):
+        if not item:
+            continue
+        if item.endswith(".toml"):
+            from kernelsym.kernelfile import read
+
+            out.append(read(item))
+        else:
+            from kernelsym import catalogue
+
+            catalogue.get(item)  # an unknown id is refused before any simulation
+            out.append(item)
+    return tuple(out)
+
+
+def _dynamics_lines(data: dict) -> list[str]:
+    """The simulation objectives' result: spread, the compared kernels, the cost."""
+    dyn = data.get("dynamics")
+    if not dyn:
+        return []
+    spread = data["objective_spread"]
+    lines = ["", *[f"{n}: {text}" for n, text in dyn["described"].items()],
+             f"objective {data['objective_name']} = {data['objective']:.6e} at seed(s) "
+             f"{', '.join(map(str, dyn['seeds']))}; over seeds {', '.join(dyn['objective_seeds'])}: mean "
+             f"{dyn['objective_mean']:.6e}, spread (standard deviation) {spread:.2e}"]
+    rows = []
+    for kid, e in dyn["compare_detail"].items():
+        ratio = e["objective"] / data["objective"] if data["objective"] else float("nan")
+        real = "yes" if abs(e["mean"] - dyn["objective_mean"]) > 2 * max(spread, e["spread"]) else "no"
+        member = "" if e["member"] is None else " (family member)"
+        rows.append([kid + member, f"{e['objective']:.6e}", f"{e['mean']:.6e}", f"{e['spread']:.2e}",
+                     f"{ratio:.3f}", real])
+    if rows:
+        lines += ["", table(rows, ["kernel", "objective", "mean over seeds", "spread", "/ optimum",
+                                   "differs by > 2 spreads"])]
+    s = dyn["search"]
+    lines += ["", f"{data['evaluations']} evaluations ({dyn['simulations']} simulations, "
+                  f"{dyn['seconds_per_simulation']:.3g} s each on average); {s['agreed']} of {s['starts']} local "
+                  f"searches agreed; search wall time {s['wall_s']:.1f} s on {dyn['workers']} worker(s)"]
+    return lines
+
+
 def run(args) -> int:
     from kernelsym.cli.analyse import record
     from kernelsym.design import design
+    from kernelsym.design.dynamics import DEFAULT_BUDGET, SIM_SECONDS, Settings
+    from kernelsym.design.objectives import parse
     from kernelsym.design.result import kernel_file, to_json
     from kernelsym.design.run import DESIGN_SECONDS
 
-    seconds = DESIGN_SECONDS if args.time_limit is None else args.time_limit
+    try:
+        simulated = bool(parse(args.objective).simulations)
+    except KernelError:
+        simulated = False
+    if not simulated:
+        given = [f for f, v in (("--dim", args.dim), ("--neighbours", args.neighbours),
+                                ("--particles", args.particles), ("--t-end", args.t_end), ("--budget", args.budget),
+                                ("--time", args.time), ("--compare", args.compare),
+                                ("--scheduler", args.scheduler)) if v is not None]
+        if given:
+            raise KernelError(f"{given[0]} is for a simulation objective (--objective gresho or glass, or an "
+                              "expression naming one)")
+    settings = Settings(dim=args.dim, neighbours=args.neighbours, particles=args.particles, t_end=args.t_end,
+                        seeds=args.seeds, spread_seeds=args.spread_seeds,
+                        budget=DEFAULT_BUDGET if args.budget is None else args.budget, seconds=args.time,
+                        workers=args.workers, scheduler=args.scheduler, compare=_compare(args.compare))
+    default = SIM_SECONDS if simulated else DESIGN_SECONDS
+    seconds = default if args.time_limit is None else args.time_limit
     result = design(args.family, args.support, args.params, bounds=args.bounds, require=args.require,
-                    objective=args.objective, name=args.name, step=args.step, seconds=seconds)
+                    objective=args.objective, name=args.name, step=args.step, seconds=seconds,
+                    dynamics=settings if simulated else None)
     data = to_json(result)
     data["kernel"] = record(result.kernel, 1)
     data["out"] = args.out

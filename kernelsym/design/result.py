@@ -60,6 +60,7 @@ class Design:
     objective: float = math.nan
     l1: float = math.nan
     l2: float = math.nan
+    dynamics: dict | None = None  # simulation objectives: kernelsym.design.simdesign (spread, compare, settings)
 
 
 def _rounded(x: float) -> sp.Rational:
@@ -234,7 +235,18 @@ def to_json(d: Design) -> dict:
                    "digits": DIGITS, "degenerate": dict(d.degenerate)},
         "evaluations": d.evaluations, "evaluations_per_second": rate,
         "evaluation_seconds": d.evaluation_seconds, "compile_seconds": d.compile_seconds,
+        **_dynamics_json(d),
     }
+
+
+def _dynamics_json(d: Design) -> dict:
+    """The simulation objectives' keys (pinned: objective_spread, compare; ``evaluations`` counts the candidates
+    simulated), or nothing for a lattice design."""
+    if d.dynamics is None:
+        return {}
+    dyn = d.dynamics
+    return {"objective_spread": dyn["objective_spread"], "compare": dyn["compare"],
+            "simulations": dyn["simulations"], "dynamics": dyn}
 
 
 def kernel_file(d: Design) -> str:
