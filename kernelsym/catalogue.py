@@ -1,7 +1,8 @@
 """The kernel catalogue: the paper's Table 1 as printed, and a few kernels users ask for.
 
 Table 1 kernels carry the paper's 1D constant in w (so sigma_1 = 1); the extra kernels
-are entered as their bare shapes from the literature, and sigma_d is derived.
+are entered as their bare shapes from the literature, and sigma_d is derived. The extras end with the sinc
+kernels S_3, S_5, S_7 of Cabezon, Garcia-Senz & Relano (2008) (:func:`sinc`).
 Decimals of the paper are entered as the exact fractions they denote (0.5 = 1/2,
 1.25 = 5/4).
 """
@@ -75,6 +76,30 @@ EXTRA = (
            references=("Monaghan (1992), Annu. Rev. Astron. Astrophys. 30, 543", "Gingold & Monaghan (1982)")),
 )
 
+SINC_REFERENCES = ("Cabezon, Garcia-Senz & Relano (2008), J. Comput. Phys. 227, 8523",
+                   "Cabezon & Garcia-Senz (2023), arXiv:2307.10925")
+#: the sinc kernels entered as catalogue rows (:func:`sinc` builds any 1 <= n <= 16)
+SINC_ROWS = (3, 5, 7)
+
+
+def sinc(n: int) -> Kernel:
+    """The sinc kernel S_n of Cabezon, Garcia-Senz & Relano (2008): w = sinc^n(pi q / 2) on [0, 2).
+
+    .. math:: w(q) = \\left[\\frac{\\sin(\\pi q / 2)}{\\pi q / 2}\\right]^n, \\quad 0 \\le q < 2,
+
+    the paper's convention: v = q = r/h, support 2h, W = B_n S_n(pi v / 2) / h^d, so w(0) = 1 and their B_n is
+    sigma_d, derived here exactly in Si and Ci (:mod:`kernelsym.analysis.trig`). w is analytic and even at
+    q = 0 and ~ (2 - q)^n at the edge, so the kernel is C^(n-1); n is the exponent they vary to trade
+    smoothness (and neighbour number) against width. n = 3, 5, 7 are catalogue rows (:data:`SINC_ROWS`).
+    """
+    if not isinstance(n, int) or isinstance(n, bool) or not 1 <= n <= 16:
+        raise KernelError(f"sinc kernel exponent n = {n!r}: give an integer 1 <= n <= 16")
+    x = sp.pi * q / 2
+    return Kernel(f"sinc-{n}", f"Sinc S{n}", _pw(((sp.sin(x) / x) ** n, 2)), 2, references=SINC_REFERENCES)
+
+
+EXTRA += tuple(sinc(n) for n in SINC_ROWS)
+
 CATALOGUE = TABLE1 + EXTRA
 _BY_ID = {k.id: k for k in CATALOGUE}
 assert len(_BY_ID) == len(CATALOGUE), "kernel ids must be unique"
@@ -96,26 +121,6 @@ ALIASES = {
     "wendland-c2-2d": "wendland-c2-3d", "wendland-c4-2d": "wendland-c4-3d", "wendland-c6-2d": "wendland-c6-3d",
 }
 assert not set(ALIASES) & set(_BY_ID) and set(ALIASES.values()) <= set(_BY_ID)
-
-SINC_REFERENCES = ("Cabezon, Garcia-Senz & Relano (2008), J. Comput. Phys. 227, 8523",
-                   "Cabezon & Garcia-Senz (2023), arXiv:2307.10925")
-
-
-def sinc(n: int) -> Kernel:
-    """The sinc kernel S_n of Cabezon, Garcia-Senz & Relano (2008): w = sinc^n(pi q / 2) on [0, 2).
-
-    .. math:: w(q) = \\left[\\frac{\\sin(\\pi q / 2)}{\\pi q / 2}\\right]^n, \\quad 0 \\le q < 2,
-
-    with v = q = r/h and support 2h as in the paper; their B_n is sigma_d, derived by the analysis. w is analytic
-    and even at q = 0 and ~ (2 - q)^n at the edge, so the kernel is C^(n-1). Not (yet) a catalogue row: the
-    exact analysis needs Si/Ci closed forms SymPy does not find within the analysis' budget, and the generated
-    dw(0) is wrong (see docs/glass-gresho.md, "Catalogue"); build it here to study it.
-    """
-    if not isinstance(n, int) or isinstance(n, bool) or not 1 <= n <= 16:
-        raise KernelError(f"sinc kernel exponent n = {n!r}: give an integer 1 <= n <= 16")
-    x = sp.pi * q / 2
-    return Kernel(f"sinc-{n}", f"Sinc S{n}", _pw(((sp.sin(x) / x) ** n, 2)), 2, references=SINC_REFERENCES)
-
 
 def proportional(a: Kernel, b: Kernel) -> sp.Expr | None:
     """The constant c with w_a = c w_b on [0, R) when there is one, else None.

@@ -27,7 +27,10 @@ pi = sp.pi
 
 
 def _same(a, b) -> bool:
-    return sp.simplify(sp.expand_log(sp.sympify(a) - sp.sympify(b), force=True)) == 0
+    """a == b exactly: ``cancel`` first (exact for rational functions of pi, Si(3 pi), log 2, ... as generators, and
+    fast), ``simplify`` only when that leaves something (radicals)."""
+    difference = sp.expand_log(sp.sympify(a) - sp.sympify(b), force=True)
+    return difference == 0 or sp.cancel(difference) == 0 or sp.simplify(difference) == 0
 
 
 def _shape(text, support):

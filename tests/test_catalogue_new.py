@@ -19,7 +19,7 @@ def test_aliases_resolve_to_the_one_catalogue_row():
     for d in (2,):
         for c in (2, 4, 6):
             assert catalogue.get(f"wendland-c{c}-{d}d") is catalogue.get(f"wendland-c{c}-3d")
-    assert len(catalogue.CATALOGUE) == 18 and not set(catalogue.ALIASES) & set(catalogue.ids())
+    assert len(catalogue.CATALOGUE) == 21 and not set(catalogue.ALIASES) & set(catalogue.ids())
     with pytest.raises(KernelError, match="m6"):
         catalogue.get("m6-quintic")
 

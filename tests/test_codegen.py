@@ -28,7 +28,8 @@ from kernelsym.numeric.codegen import generate_source, numeric
 from kernelsym.symbols import q
 
 TRANSCENDENTAL = {"gaussian", "cosine", "super-gaussian"}
-CASES = [(k.id, 1) for k in catalogue.CATALOGUE] + [
+# the sinc rows (0/0 at q = 0 in this file's mpmath reference): tests/test_sinc.py, with the same tolerance
+CASES = [(k.id, 1) for k in catalogue.CATALOGUE if not k.id.startswith("sinc-")] + [
     (i, 3) for i in ("gaussian", "b-spline", "q-spline", "cosine", "inverse-x-2", "wendland-c2-3d")
 ] + [(i, 2) for i in ("b-spline", "quartic")]
 

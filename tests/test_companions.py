@@ -16,7 +16,9 @@ pi = sp.pi
 M4 = Kernel.from_expression("Piecewise((1 - 3*q**2/2 + 3*q**3/4, q < 1), ((2 - q)**3/4, q < 2), (0, True))", 2,
                             name="M4 cubic")
 WC4 = catalogue.get("wendland-c4-3d")
-COMPACT = [k for k in catalogue.CATALOGUE if k.compact]
+#: the sinc rows: simplify cannot show sin^5 = (10 sin x - 5 sin 3x + sin 5x)/16; tests/test_sinc.py decides the same
+#: identities exactly (in exponentials)
+COMPACT = [k for k in catalogue.CATALOGUE if k.compact and not k.id.startswith("sinc-")]
 
 
 def test_m4_literature_values():

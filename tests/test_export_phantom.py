@@ -25,7 +25,9 @@ from kernelsym.export import export
 from kernelsym.symbols import q
 from tests.systools import require
 
-KERNELS = [k for k in (catalogue.get(i) for i in catalogue.ids()) if k.compact and companions(k).softening]
+#: the sinc rows' softening is exact in Si and Ci, which Fortran lacks: their export is refused (tests/test_sinc.py)
+KERNELS = [k for k in (catalogue.get(i) for i in catalogue.ids())
+           if k.compact and not k.id.startswith("sinc-") and companions(k).softening]
 #: Phantom's gfortran flags (build/Makefile_defaults_gfortran: FFLAGS and DBLFLAG), warnings as errors
 FLAGS = ["-O3", "-Wall", "-Wno-unused-dummy-argument", "-funroll-loops", "-ftree-vectorize", "-std=f2008",
          "-fall-intrinsics", "-fdefault-real-8", "-fdefault-double-8", "-Werror"]

@@ -196,6 +196,7 @@ SIGNS = {
     "wendland-c2-1d": (True, False, False), "wendland-c4-1d": (True, False, False),
     "wendland-c6-1d": (True, True, False), "wendland-c2-3d": (True, True, True),
     "wendland-c4-3d": (True, True, True), "wendland-c6-3d": (True, True, True), "super-gaussian": (True, True, None),
+    "sinc-3": (False, False, False), "sinc-5": (False, False, False), "sinc-7": (False, False, False),
 }
 
 

@@ -5,6 +5,7 @@ functions of the hashable kernel), one module per concept:
 
 - :mod:`kernelsym.analysis.exact`: when a value is numeric (mpmath fallback), zero or finite; SymPy's time budget;
 - :mod:`kernelsym.analysis.integrals`: the radial integrals I_n = \\int_0^R q^n w dq, piece by piece, exact first;
+- :mod:`kernelsym.analysis.trig`: powers and products of sin/cos over powers of q (the sinc kernels) in Si/Ci;
 - :mod:`kernelsym.analysis.normalise`: Eq. (1), the normalisation and sigma_d in 1-3 D;
 - :mod:`kernelsym.analysis.smoothness`: derivatives and the first derivative that jumps at each knot (C^k);
 - :mod:`kernelsym.analysis.signs`: positivity and monotone decrease, exact where the zeros are found;
@@ -29,18 +30,27 @@ import sympy as sp
 
 from kernelsym.analysis.companions import companions
 from kernelsym.analysis.companions import to_json as companions_json
-from kernelsym.analysis.exact import DPS, SYMPY_SECONDS, is_finite_number, is_numeric, is_zero, tidy, value_at
+from kernelsym.analysis.exact import (
+    DPS,
+    SYMPY_SECONDS,
+    as_float,
+    is_finite_number,
+    is_numeric,
+    is_zero,
+    tidy,
+    value_at,
+)
 from kernelsym.analysis.integrals import ball_measure, power_integral, radial_integral
 from kernelsym.analysis.normalise import Normalisation, normalisation, normalisation_status, normalised, sigma
 from kernelsym.analysis.signs import GRID, Verdict, monotonicity, positivity
-from kernelsym.analysis.smoothness import MAX_ORDER, Knot, continuity, continuity_class, derivatives
+from kernelsym.analysis.smoothness import MAX_ORDER, Knot, continuity, continuity_class, continuity_exact, derivatives
 from kernelsym.kernel import Kernel, Piece
 from kernelsym.symbols import q
 
 __all__ = [
     "DPS", "GRID", "MAX_ORDER", "SYMPY_SECONDS", "Analysis", "Knot", "Normalisation", "Verdict", "analyse",
-    "ball_measure", "companions", "continuity", "continuity_class", "derivatives", "is_finite_number", "is_numeric",
-    "is_zero",
+    "ball_measure", "companions", "continuity", "continuity_class", "continuity_exact", "derivatives",
+    "is_finite_number", "is_numeric", "is_zero",
     "monotonicity", "normalisation", "normalisation_status", "normalised", "positivity", "radial_integral", "sigma",
     "to_json", "value_json",
 ]
@@ -84,6 +94,9 @@ class Analysis:
         The origin, the interior knots and the support edge with their jump orders.
     continuity_class : int or None
         k in C^k of w(|x|) on the real line (min jump order - 1); None when no jump up to MAX_ORDER.
+        A lower bound when ``continuity_exact`` is False (a knot had an order no method decided).
+    continuity_exact : bool
+        True when every knot was decided up to its jump (:func:`~kernelsym.analysis.smoothness.continuity_exact`).
     positive, monotone : Verdict
         W >= 0 on [0, R); W non-increasing on [0, R).
     """
@@ -105,6 +118,7 @@ class Analysis:
     continuity_class: int | None
     positive: Verdict
     monotone: Verdict
+    continuity_exact: bool = True
 
     @property
     def origin_odd_order(self) -> int | None:
@@ -159,7 +173,7 @@ def _analyse(kernel: Kernel) -> Analysis:
         dw=dw, d2w=tuple(sp.diff(e, q) for e in dw), w0=value_at(pieces[0].expr, sp.Integer(0), "+"),
         dwdq_at_0=dwdq_at_0, criterion2=is_zero(dwdq_at_0), moments=moments, error_order=4 if is_zero(m2) else 2,
         variance=m2, std=std, knots=knots, continuity_class=continuity_class(knots),
-        positive=positivity(kernel), monotone=monotonicity(kernel),
+        positive=positivity(kernel), monotone=monotonicity(kernel), continuity_exact=continuity_exact(knots),
     )
 
 
@@ -170,7 +184,7 @@ def value_json(value) -> dict:
     if value is None:
         return {"exact": None, "value": None, "numeric": False}
     value = sp.sympify(value)
-    number = float(value) if is_finite_number(value) else None
+    number = as_float(value) if is_finite_number(value) else None
     return {"exact": str(value), "value": number, "numeric": is_numeric(value)}
 
 
@@ -209,9 +223,10 @@ def to_json(analysis: Analysis, dim: int = 1) -> dict:
         "w0": value_json(a.w0),
         "dwdq_at_0": value_json(a.dwdq_at_0),
         "criterion2": a.criterion2,
-        "continuity": [{"q": str(n.q), "value": float(n.q), "kind": n.kind, "jump_order": n.jump_order}
-                       for n in a.knots],
+        "continuity": [{"q": str(n.q), "value": float(n.q), "kind": n.kind, "jump_order": n.jump_order,
+                        "unknown_order": n.unknown_order} for n in a.knots],
         "continuity_class": a.continuity_class,
+        "continuity_exact": a.continuity_exact,
         "origin_odd_order": a.origin_odd_order,
         "positive": _verdict_json(a.positive),
         "monotone": _verdict_json(a.monotone),

@@ -40,9 +40,11 @@ from functools import cache
 
 import sympy as sp
 
+from kernelsym.analysis import trig
 from kernelsym.analysis.exact import (
     SYMPY_SECONDS,
     OutOfTime,
+    as_float,
     constant_factor,
     is_finite_number,
     is_numeric,
@@ -121,11 +123,22 @@ class Companions:
 
 # -- exact antiderivatives, piece by piece ---------------------------------------------------------
 
+#: antiderivatives built by kernelsym.analysis.trig, with their atoms (for exact values at q = 0+ and oo)
+_TRIG_PRIMITIVES: dict = {}
+
+
 def _antiderivative(f: sp.Expr) -> sp.Expr:
     """An antiderivative in q of ``f``, term by term: ``Poly`` for the polynomial part, q^n g(a q + b)
-    (g = exp, sin, cos, sinh, cosh) by parts as :mod:`~kernelsym.analysis.integrals` does, the rest by SymPy
-    within its time budget."""
+    (g = exp, sin, cos, sinh, cosh) by parts as :mod:`~kernelsym.analysis.integrals` does, powers and products
+    of sin/cos over powers of q in Si/Ci (:mod:`~kernelsym.analysis.trig`), the rest by SymPy within its time
+    budget."""
     f = sp.expand(f)
+    if trig.applies(f):  # sin^n(a q)/q^m and kin: product-to-sum, then Si/Ci (kernelsym.analysis.trig)
+        found = trig.primitive(f)
+        if found is not None:
+            result = trig.expression(found)
+            _TRIG_PRIMITIVES[result] = found  # its value at 0+ and oo from the atoms' expansions (_at)
+            return result
     terms = sp.Add.make_args(f)
     poly = sp.Add(*[t for t in terms if t.is_polynomial(q)])
     total = sp.Poly(poly, q).integrate().as_expr() if poly != 0 else sp.Integer(0)
@@ -175,8 +188,13 @@ def _gaussian_antiderivative(n: int, a: sp.Expr) -> sp.Expr:
 
 
 def _at(expr: sp.Expr, point: sp.Expr, side: str) -> sp.Expr:
-    """``expr`` at q = point, the one-sided limit where substitution fails (q -> oo: the limit)."""
-    if point == sp.oo:
+    """``expr`` at q = point, the one-sided limit where substitution fails (q -> oo: the limit); a primitive in
+    Si/Ci from :mod:`~kernelsym.analysis.trig` at 0+ or oo from its atoms' expansions (None there: divergent)."""
+    atoms = _TRIG_PRIMITIVES.get(expr)
+    if atoms is not None and point in (0, sp.oo):
+        value = trig.value_at(atoms, point)
+        value = sp.nan if value is None else value
+    elif point == sp.oo:
         try:
             with time_limit(SYMPY_SECONDS):
                 value = sp.limit(expr, q, sp.oo)
@@ -326,7 +344,7 @@ def _value(value, reason: str | None = None) -> dict:
         return {"exact": None, "value": None, "numeric": False, "defined": False,
                 "reason": reason or "not defined"}
     value = sp.sympify(value)
-    return {"exact": str(value), "value": float(value), "numeric": is_numeric(value), "defined": True}
+    return {"exact": str(value), "value": as_float(value), "numeric": is_numeric(value), "defined": True}
 
 
 def _piece_json(p: SofteningPiece) -> dict:

@@ -8,6 +8,8 @@ parser makes every decimal literal exact, so exact input never yields one otherw
 
 from __future__ import annotations
 
+from functools import cache
+
 import mpmath
 import sympy as sp
 
@@ -72,6 +74,13 @@ def tidy(value: sp.Expr) -> sp.Expr:
     return factored.xreplace({d: atom for atom, d in opaque.items()})
 
 
+@cache
+def as_float(value: sp.Expr) -> float:
+    """float(value), cached: Si, Ci and erf of exact arguments take SymPy ~0.1 s each to evaluate, and the
+    JSON of an analysis prints the same values for every dimension."""
+    return float(value)
+
+
 def constant_factor(expr: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
     """``expr = c * f`` with c free of q (c = 1 unless expr is a product)."""
     return expr.as_independent(q, as_Mul=True) if expr.is_Mul else (sp.Integer(1), expr)
@@ -83,10 +92,21 @@ def mpf(value: sp.Expr):
 
 
 def value_at(expr: sp.Expr, point: sp.Expr, side: str = "+") -> sp.Expr:
-    """``expr`` at ``q = point``; the one-sided limit from ``side`` where substitution fails."""
+    """``expr`` at ``q = point``; where substitution fails (0/0), the constant term of its one-sided series
+    when that is a Taylor series (a removable singularity, e.g. sin^3(q)/q^3 or its derivative at 0: exact and
+    fast), else the one-sided limit from ``side``; ``nan`` when the limit times out or SymPy cannot take it
+    (undecided, not infinite)."""
     value = expr.subs(q, point)
     if is_finite_number(value):
         return value
+    coeff, f = constant_factor(expr)
+    try:
+        with time_limit(SYMPY_SECONDS):
+            series = sp.series(f, q, point, 1, dir=side).removeO()
+        if series.is_number and is_finite_number(series):
+            return coeff * series
+    except (OutOfTime, NotImplementedError, ValueError, TypeError, sp.PoleError):
+        pass
     try:
         with time_limit(SYMPY_SECONDS):
             return sp.limit(expr, q, point, side)

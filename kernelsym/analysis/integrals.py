@@ -8,7 +8,9 @@ kernel, so nothing is integrated twice):
 
 Every integral is taken piece by piece over the piece's interval (never a whole ``Piecewise``),
 term by term after pulling out constant factors: polynomials by ``Poly.integrate``, q^n f(a q + b)
-(f = exp, sin, cos, sinh, cosh) by parts, the rest by ``sympy.integrate`` within
+(f = exp, sin, cos, sinh, cosh) by parts, powers and products of sines and cosines over any power of q
+(sin^n(a q)/q^m: the sinc kernels) after product-to-sum in Si and Ci (:mod:`kernelsym.analysis.trig`, the whole
+piece at once, so terms divergent alone at q = 0 cancel), the rest by ``sympy.integrate`` within
 :data:`~kernelsym.analysis.exact.SYMPY_SECONDS`. Where SymPy gives no closed form the piece is integrated by
 ``mpmath.quad`` at :data:`~kernelsym.analysis.exact.DPS` digits (a numeric value, see
 :func:`~kernelsym.analysis.exact.is_numeric`).
@@ -21,6 +23,7 @@ from functools import cache
 import mpmath
 import sympy as sp
 
+from kernelsym.analysis import trig
 from kernelsym.analysis.exact import (
     DPS,
     SYMPY_SECONDS,
@@ -153,6 +156,10 @@ def _piece_integral(expr: sp.Expr, lo: sp.Expr, hi: sp.Expr) -> sp.Expr:
     """
     coeff, f = constant_factor(expr)
     f = sp.expand(f)
+    if trig.applies(f):  # powers and products of sin/cos, over powers of q: Si/Ci closed forms, all terms at once
+        total = trig.definite(f, lo, hi)
+        if total is not None:
+            return coeff * total
     terms = sp.Add.make_args(f)
     total = _termwise_integral(terms, lo, hi)
     if len(terms) > 1 and (total is None or not is_finite_number(total)):

@@ -8,7 +8,11 @@ the dim-normalised kernel (sigma_d from :func:`kernelsym.analysis.normalise.sigm
 one ``if q < k1: ... elif q < k2: ... else: return 0.0`` chain over the pieces (the form
 ``lambdify(..., "math")`` prints and numba compiles well), plus loops over float64 arrays.
 At q = 0 the first piece is used, so ``dw(0.0)`` is the one-sided limit q -> 0+ (criterion 2,
-Eq. (8) of the paper).
+Eq. (8) of the paper). Where the first piece has a removable singularity at 0 (f(q)/q^n with f analytic,
+e.g. the sinc kernels sin^n(pi q/2)/(pi q/2)^n) its exact Taylor polynomial of degree :data:`TAYLOR_DEGREE`
+(in q2 = q*q when even or odd) is printed for q < q_s, q_s chosen where the polynomial has converged to
+double precision: the direct formula cancels there (terms ~ q^-n for w' ~ q); elsewhere a singular first
+piece gets its exact one-sided value at q = 0.0 only.
 
 Printing, piece by piece:
 
@@ -325,12 +329,122 @@ def _renamed(printed: tuple[tuple[str, ...], str], name: str) -> tuple[list[str]
 
 # -- the module ---------------------------------------------------------------------------------
 
-def _function(name: str, columns: list[list[sp.Expr]], pieces, label: str, support: sp.Expr) -> str:
-    """One scalar njit function: an if/elif/else chain over the pieces, returning one value per column."""
+# -- a removable singularity at q = 0 (f(q)/q^n, f analytic: sin^n(q)/q^n): the Taylor polynomial near 0 ------
+
+#: degree of the Taylor polynomial printed near a removable singularity at q = 0
+TAYLOR_DEGREE = 40
+#: the polynomial is used for q < q_s, the largest q (<= half the first piece) where its last term is below
+#: TAYLOR_TOLERANCE and the sum of its terms' sizes below TAYLOR_CONDITION times the column's size: beyond it
+#: the direct formula, whose cancellation (terms ~ q^-n for a value ~ 1) costs about eps / q_s^2 there
+TAYLOR_TOLERANCE = 1e-18
+TAYLOR_CONDITION = 16.0
+
+
+def _singular_at_zero(expr: sp.Expr) -> bool:
+    return expr.subs(q, 0).has(sp.nan, sp.zoo, sp.oo, -sp.oo)
+
+
+def _taylor_coefficients(expr: sp.Expr) -> list | None:
+    """Exact Taylor coefficients a_0..a_TAYLOR_DEGREE of expr at 0+, or None when it has no Taylor series there."""
+    const, rest = expr.as_independent(q, as_Add=False)
+    series = sp.expand(sp.series(rest, q, 0, TAYLOR_DEGREE + 1).removeO())
+    if not series.is_polynomial(q) or series.has(sp.nan, sp.zoo, sp.oo, -sp.oo):
+        return None
+    coeffs = [const * c for c in sp.Poly(series, q).all_coeffs()[::-1]]
+    return coeffs + [sp.Integer(0)] * (TAYLOR_DEGREE + 1 - len(coeffs))
+
+
+def _derived(coeffs: list, order: int) -> list:
+    """Coefficients of the order-th derivative of the polynomial with these coefficients (low to high)."""
+    for _ in range(order):
+        coeffs = [k * c for k, c in enumerate(coeffs)][1:]
+    return coeffs
+
+
+def _floats(coeffs: list) -> list[float]:
+    return [float(sp.N(c, 20)) for c in coeffs]
+
+
+def _converged(coeffs: list, x: float) -> bool:
+    """The Taylor polynomial is good to double precision up to q = x: its last term is below TAYLOR_TOLERANCE
+    and the sum of its terms' sizes below TAYLOR_CONDITION times the column's size on [0, x] (Horner's
+    rounding error is about eps times that ratio)."""
+    fc = _floats(coeffs)
+    sizes = [abs(sum(c * (x * j / 16) ** k for k, c in enumerate(fc))) for j in range(1, 17)]
+    scale = max(sizes)
+    if scale == 0:
+        return True
+    last = max(k for k, c in enumerate(fc) if c != 0)
+    terms = sum(abs(c) * x**k for k, c in enumerate(fc))
+    return abs(fc[last]) * x**last <= TAYLOR_TOLERANCE * scale and terms <= TAYLOR_CONDITION * scale
+
+
+def _taylor_cut(columns: list[list], hi: sp.Expr) -> float | None:
+    """q_s: the largest q = (hi/2) 2^(-j/16) where every column's polynomial has converged (:func:`_converged`);
+    None below 1e-3 (the direct formula would lose too many digits beyond it)."""
+    top = 1.0 if hi == sp.oo else float(hi) / 2
+    for j in range(240):
+        x = float(f"{top * 2 ** (-j / 16):.2g}")
+        if x < 1e-3:
+            return None
+        if all(_converged(c, x) for c in columns):
+            return x
+    return None
+
+
+def _even_odd_horner(coeffs: list) -> str:
+    """The polynomial in Horner form in q2 = q*q when it is even or odd (q*(...)), else in q."""
+    if not any(coeffs[1::2]):
+        return _horner(coeffs[0::2], "q2")
+    if not any(coeffs[0::2]):
+        return f"q*({_horner(coeffs[1::2], 'q2')})"
+    return _horner(coeffs, "q")
+
+
+@cache
+def _near_zero(expr: sp.Expr, hi: sp.Expr) -> tuple[float, tuple[str, str, str]] | None:
+    """(q_s, the printed Taylor polynomials of expr, expr', expr'') when expr (the first piece, sigma_d included)
+    has a removable singularity at q = 0; None when it is regular there or has no Taylor series."""
+    if not _singular_at_zero(expr):
+        return None
+    coeffs = _taylor_coefficients(expr)
+    if coeffs is None:
+        return None
+    columns = [_derived(coeffs, order) for order in range(3)]
+    cut = _taylor_cut(columns, hi)
+    if cut is None:
+        return None
+    return cut, tuple(_even_odd_horner(_trimmed(c, cut)) for c in columns)
+
+
+def _trimmed(coeffs: list, cut: float) -> list:
+    """The coefficients without the trailing terms below TAYLOR_TOLERANCE / 100 of the value at q = cut."""
+    value = abs(sum(c * cut**k for k, c in enumerate(_floats(coeffs))))
+    floor = TAYLOR_TOLERANCE / 100 * value
+    while len(coeffs) > 1 and abs(float(sp.N(coeffs[-1], 20)) * cut ** (len(coeffs) - 1)) < floor:
+        coeffs = coeffs[:-1]
+    return coeffs
+
+
+def _function(name: str, columns: list[list[sp.Expr]], pieces, label: str, support: sp.Expr,
+              near_zero=None) -> str:
+    """One scalar njit function: an if/elif/else chain over the pieces, returning one value per column.
+
+    ``near_zero`` = (q_s, texts) puts the first piece's Taylor polynomials (texts[order] for column ``order``)
+    before the chain for q < q_s: a removable singularity at 0 (:func:`_near_zero`).
+    """
+    from kernelsym.analysis.exact import value_at
+
     lines = ["@njit(cache=True)", f"def {name}(q):", f'    """{label} for q >= 0."""']
     firsts = [col[0] for col in columns]
-    if any(e.subs(q, 0).has(sp.nan, sp.zoo, sp.oo, -sp.oo) for e in firsts):
-        lines += ["    if q == 0.0:", "        return " + ", ".join(_lit(sp.limit(e, q, 0, "+")) for e in firsts)]
+    if near_zero is not None:
+        cut, texts = near_zero
+        orders = [0, 1] if len(columns) == 2 else [_NAMES.index(name)]
+        lines += [f"    if q < {_lit(cut)}:  # Taylor polynomial of degree {TAYLOR_DEGREE}: w is f(q)/q^n there",
+                  "        q2 = q*q", "        return " + ", ".join(texts[o] for o in orders)]
+    elif any(_singular_at_zero(e) for e in firsts):
+        values = [_lit(value_at(e, sp.Integer(0), "+")) for e in firsts]
+        lines += ["    if q == 0.0:", "        return " + ", ".join(values)]
     for i, piece in enumerate(pieces):
         printed = [_renamed(_print_piece(col[i], piece.lo, piece.hi), name)
                    for col, name in zip(columns, ("t", "u"), strict=False)]
@@ -385,11 +499,12 @@ def generate_source(kernel: Kernel, dim: int = 1) -> str:
     ]
     blocks = ["\n".join(header)]
     columns = [[sig * e for e in (kernel.derivative(n) if n else [p.expr for p in kernel.pieces])] for n in range(3)]
+    near_zero = _near_zero(columns[0][0], kernel.pieces[0].hi)
     for order, function in enumerate(_NAMES):
         label = f"sigma_{dim} * w{chr(39) * order}(q) of {name}"
-        blocks.append(_function(function, [columns[order]], kernel.pieces, label, kernel.support))
+        blocks.append(_function(function, [columns[order]], kernel.pieces, label, kernel.support, near_zero))
     label = f"(w(q), w'(q)) of {name} in one call (for lattice sums)"
-    blocks.append(_function("wdw", columns[:2], kernel.pieces, label, kernel.support))
+    blocks.append(_function("wdw", columns[:2], kernel.pieces, label, kernel.support, near_zero))
     blocks += [_ARRAY.format(name=function) for function in _NAMES]
     return "\n\n\n".join(blocks) + "\n"
 
