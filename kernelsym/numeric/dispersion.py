@@ -1064,8 +1064,6 @@ def zones(kernel, alphas, dim: int, lattice=None, gamma: float = 1.4, decide: st
     so the Python and numpy overhead of a step (about 1 ms, most of a 1D zone's time) is paid once for all
     alphas. ``progress(text)``, if given, is called per alpha while scanning and per refinement round.
     """
-    from kernelsym.numeric.lattices import neighbours_for_alpha
-
     lat = _lattice(lattice, dim)
     nk = _numeric_for(kernel, dim)
     keys = [b for b in BRANCHES if dim > 1 or b == "longitudinal"] + ["growth"]
@@ -1138,8 +1136,15 @@ def zones(kernel, alphas, dim: int, lattice=None, gamma: float = 1.4, decide: st
     growth = {z: {"sigma": math.sqrt(-float(work[z].best["growth"][1])),
                   "branch": "longitudinal" if g_at["longitudinal"][i] <= g_at["lowest"][i] else "transverse",
                   "ratio": float(g_at["lowest"][i])} for i, z in enumerate(growing)}
+    choices = [_choice(w, growth.get(z)) for z, w in enumerate(work)]
+    reported = _report_ks(lat, np.array([k for c in choices for k in c[3]]))  # all zones at once: row by row
+    lows = lat.zone_reduce(np.array([c[1] for c in choices]))
+    start = 0
     for z, w in enumerate(work):
-        out[w.index] = _assemble(w, nk, lat, dim, gamma, growth.get(z), neighbours_for_alpha)
+        stop = start + len(choices[z][3])
+        out[w.index] = _assemble(w, nk, lat, gamma, growth.get(z), reported[start:stop],
+                                 bool(np.linalg.norm(lows[z]) < 1e-4))
+        start = stop
     return out
 
 
@@ -1159,23 +1164,31 @@ def _scan_quantities(pending: list) -> None:
         start = stop
 
 
-def _assemble(w: _Work, nk, lat, dim: int, gamma: float, growth: dict | None, neighbours_for_alpha) -> Zone:
-    """The :class:`Zone` of one alpha from its best values (``growth`` without its k: added here)."""
+def _choice(w: _Work, growth: dict | None) -> tuple:
+    """(min_ratio, k_at_min, branch, the wave vectors to report: k_at_min, longitudinal, [transverse], [growth])
+    of one alpha from its best values."""
     k_lon, min_lon = w.best["longitudinal"]
     k_tra, min_tra = w.best.get("transverse", (None, None))
     transverse_lowest = min_tra is not None and min_tra < min_lon
     low, k_low = (min_tra, k_tra) if transverse_lowest else (min_lon, k_lon)
-    branch = "transverse" if transverse_lowest else "longitudinal"
     ks = [k_low, k_lon] + ([] if k_tra is None else [k_tra]) + ([] if growth is None else [w.best["growth"][0]])
-    reported = _report_ks(lat, np.array(ks).reshape(-1, dim))
+    return low, k_low, "transverse" if transverse_lowest else "longitudinal", ks
+
+
+def _assemble(w: _Work, nk, lat, gamma: float, growth: dict | None, reported: list, long_wave: bool) -> Zone:
+    """The :class:`Zone` of one alpha from its best values (``growth`` without its k: added here), the reported
+    wave vectors of :func:`_choice` and whether the minimum is the long-wave limit."""
+    from kernelsym.numeric.lattices import neighbours_for_alpha
+
+    low, _, branch, _ = _choice(w, growth)
+    min_lon, min_tra = w.best["longitudinal"][1], w.best.get("transverse", (None, None))[1]
     if growth is not None:
         growth = {"sigma": growth["sigma"], "k": list(reported[-1]), "branch": growth["branch"],
                   "ratio": growth["ratio"]}
-    neighbours = neighbours_for_alpha(nk.support, dim, w.alpha) if math.isfinite(nk.support) else None
-    return Zone(nk.kernel_id, nk.name, dim, lat.name, w.alpha, gamma, neighbours, float(low), reported[0],
-                branch, bool(np.linalg.norm(lat.zone_reduce(k_low[None, :])) < 1e-4), float(min_lon),
-                reported[1], None if min_tra is None else float(min_tra),
-                None if k_tra is None else reported[2],
+    neighbours = neighbours_for_alpha(nk.support, lat.dim, w.alpha) if math.isfinite(nk.support) else None
+    return Zone(nk.kernel_id, nk.name, lat.dim, lat.name, w.alpha, gamma, neighbours, float(low), reported[0],
+                branch, long_wave, float(min_lon), reported[1], None if min_tra is None else float(min_tra),
+                None if min_tra is None else reported[2],
                 growth, {"spacing": float(w.spacing), "dft": int(w.n), "points": int(w.grid.shape[0]),
                          "reach": float(_effective_reach(w.t)), "lattice_points": int(w.t.x.shape[0]),
                          "refined": w.jobs})
