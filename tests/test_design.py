@@ -264,7 +264,11 @@ BAD = [
 def test_bad_input_is_one_error_line(argv, message, capsys):
     assert main(["design", *argv]) == 2
     out, err = capsys.readouterr()
-    assert out == "" and err.count("\n") == 1 and err.startswith("error: ") and message in err, err
+    # an infeasibility found by the scan can come after a progress line ("design: searching ..."), which a
+    # loaded machine prints once the wait passes its threshold; the error itself is still one line, the last
+    lines = [line for line in err.splitlines() if not line.startswith("design: ")]
+    assert out == "" and len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0], err
+    assert err.endswith(lines[0] + "\n"), err
 
 
 def test_library_raises_kernel_error_for_bad_input():
