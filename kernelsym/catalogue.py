@@ -76,8 +76,9 @@ EXTRA = (
            references=("Monaghan (1992), Annu. Rev. Astron. Astrophys. 30, 543", "Gingold & Monaghan (1982)")),
 )
 
-SINC_REFERENCES = ("Cabezon, Garcia-Senz & Relano (2008), J. Comput. Phys. 227, 8523",
-                   "Cabezon & Garcia-Senz (2023), arXiv:2307.10925")
+#: the defining paper last: ``kernelsym list`` shows a row's last reference
+SINC_REFERENCES = ("Cabezon & Garcia-Senz (2023), arXiv:2307.10925",
+                   "Cabezon, Garcia-Senz & Relano (2008), J. Comput. Phys. 227, 8523")
 #: the sinc kernels entered as catalogue rows (:func:`sinc` builds any 1 <= n <= 16)
 SINC_ROWS = (3, 5, 7)
 

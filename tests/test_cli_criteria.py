@@ -90,6 +90,6 @@ def test_all_in_3d_skips_the_kernel_not_normalisable_there_and_says_so(capsys):
     assert code == 0
     data = json.loads(out)
     assert [s["kernel"] for s in data["skipped"]] == ["super-gaussian"] and "3D is 0" in data["skipped"][0]["reason"]
-    assert len(data["kernels"]) == 17 and "super-gaussian" not in {k["kernel"] for k in data["kernels"]}
+    assert len(data["kernels"]) == 20 and "super-gaussian" not in {k["kernel"] for k in data["kernels"]}
     code, out, err = run(["super-gaussian", "--dim", "3"], capsys)  # named on its own: still an error
     assert code == 2 and err.startswith("error: ") and "3D is 0" in err

@@ -43,7 +43,15 @@ from kernelsym.analysis.exact import (
 from kernelsym.analysis.integrals import ball_measure, power_integral, radial_integral
 from kernelsym.analysis.normalise import Normalisation, normalisation, normalisation_status, normalised, sigma
 from kernelsym.analysis.signs import GRID, Verdict, monotonicity, positivity
-from kernelsym.analysis.smoothness import MAX_ORDER, Knot, continuity, continuity_class, continuity_exact, derivatives
+from kernelsym.analysis.smoothness import (
+    MAX_ORDER,
+    Knot,
+    continuity,
+    continuity_class,
+    continuity_exact,
+    derivatives,
+    taylor,
+)
 from kernelsym.kernel import Kernel, Piece
 from kernelsym.symbols import q
 
@@ -158,6 +166,16 @@ def analyse(kernel: Kernel) -> Analysis:
                           "(w is too complex for SymPy): simplify w, or split it into a Piecewise") from None
 
 
+def _at_zero(kernel: Kernel, s1: sp.Expr, expr: sp.Expr, order: int) -> sp.Expr:
+    """``expr`` (d^order W/dq^order on the first piece) at 0+: substituted, else from the Taylor series of the
+    shape's first piece (the one continuity already took, 0/0 as for sin^3(q)/q^3), else :func:`value_at`."""
+    value = expr.subs(q, 0)
+    if is_finite_number(value):
+        return value
+    coefficients = taylor(kernel.pieces[0].expr, sp.Integer(0), "+")  # the key continuity used: one series
+    return s1 * coefficients[order] if coefficients is not None else value_at(expr, sp.Integer(0), "+")
+
+
 def _analyse(kernel: Kernel) -> Analysis:
     norms = {d: normalisation_status(kernel, d) for d in (1, 2, 3)}
     s1 = sigma(kernel, 1)
@@ -165,12 +183,12 @@ def _analyse(kernel: Kernel) -> Analysis:
     dw = tuple(sp.diff(p.expr, q) for p in pieces)
     m2, m4 = (tidy(2 * s1 * power_integral(kernel, k)) for k in (2, 4))
     moments = (sp.Integer(1), sp.Integer(0), m2, sp.Integer(0), m4)
-    dwdq_at_0 = value_at(dw[0], sp.Integer(0), "+")
+    dwdq_at_0 = _at_zero(kernel, s1, dw[0], 1)
     knots = continuity(kernel)
     std = sp.sqrt(m2) if is_finite_number(m2) and not sp.N(m2, DPS) < 0 else None
     return Analysis(
         kernel=kernel, normalisations=norms, support=kernel.support if kernel.compact else None, pieces=pieces,
-        dw=dw, d2w=tuple(sp.diff(e, q) for e in dw), w0=value_at(pieces[0].expr, sp.Integer(0), "+"),
+        dw=dw, d2w=tuple(sp.diff(e, q) for e in dw), w0=_at_zero(kernel, s1, pieces[0].expr, 0),
         dwdq_at_0=dwdq_at_0, criterion2=is_zero(dwdq_at_0), moments=moments, error_order=4 if is_zero(m2) else 2,
         variance=m2, std=std, knots=knots, continuity_class=continuity_class(knots),
         positive=positivity(kernel), monotone=monotonicity(kernel), continuity_exact=continuity_exact(knots),

@@ -131,10 +131,15 @@ def _side(kernel: Kernel, order: int, index: int | None, point: sp.Expr, directi
     """
     if index is None:
         return sp.Integer(0)
+    piece = kernel.pieces[index].expr
+    if not is_finite_number(piece.subs(q, point)):  # 0/0: no derivative needs to be formed (they grow fast)
+        coefficients = taylor(piece, point, direction)
+        if coefficients is not None:
+            return coefficients[order]
     value = derivatives(kernel, order)[index].subs(q, point)
     if is_finite_number(value):
         return value
-    coefficients = taylor(kernel.pieces[index].expr, point, direction)
+    coefficients = taylor(piece, point, direction)
     if coefficients is not None:
         return coefficients[order]
     return value_at(derivatives(kernel, order)[index], point, direction)
