@@ -116,12 +116,17 @@ def test_claims_follow_the_data():
     bad = copy.deepcopy(da)
     bad["kernels"][3] = _entry("wendland-c2-3d", [[100, 400]], 90.0, negative=False)
     assert [c["verdict"] for c in DA.claims(bad, [], {})][:3] == ["partly", "reproduced", "partly"]
-    # a Wendland run that clumps (a shear that went non-linear) makes (a) partly; a B-spline that clumps below its
-    # onset makes (b) partly
+    # a Wendland run that clumps (a shear that went non-linear) makes (a) partly; a B-spline clump below its onset
+    # is a shear (the relation's longitudinal branch is stable there): named, and (b) stands
     bad = copy.deepcopy(da)
     bad["kernels"][4]["runs"][0]["clumped"] = True
     bad["kernels"][0]["runs"][0]["clumped"] = True
-    assert [c["verdict"] for c in DA.claims(bad, [], {})][:2] == ["partly", "partly"]
+    a, b = DA.claims(bad, [], {})[:2]
+    assert (a["verdict"], b["verdict"]) == ("partly", "reproduced") and "clumped below the critical N at 40" in \
+        b["evidence"]["result"]
+    # a B-spline whose runs above its onset never clump: (b) partly
+    bad["kernels"][1]["runs"][1]["clumped"] = False
+    assert DA.claims(bad, [], {})[1]["verdict"] == "partly"
 
 
 def test_gresho_and_cost_claims_against_their_thresholds():
@@ -142,8 +147,8 @@ def test_gresho_and_cost_claims_against_their_thresholds():
     assert d["evidence"]["numbers"]["order"]["m5-quartic-spline"] == pytest.approx(1.2, abs=1e-9)
     assert by["da-more-neighbours"]["verdict"] == "reproduced"  # 0.15/0.099 and 0.058/0.057: no gain from 60 to 120
     # cost: t ~ N^0.5 is sub-linear, t ~ N is not
-    cost = {"b-spline": [{"neighbours": n, "wall_s_per_step": 1e-3 * n ** 0.5} for n in (30, 60, 120, 240)],
-            "m5-quartic-spline": [{"neighbours": n, "wall_s_per_step": 1e-4 * n} for n in (30, 60, 120, 240)]}
+    cost = {"b-spline": [{"neighbours": n, "cpu_s_per_step": 1e-3 * n ** 0.5} for n in (30, 60, 120, 240)],
+            "m5-quartic-spline": [{"neighbours": n, "cpu_s_per_step": 1e-4 * n} for n in (30, 60, 120, 240)]}
     e = DA.claim_e(_da(entries), cost)
     assert e["verdict"] == "partly" and e["evidence"]["numbers"]["slope"]["b-spline"] == pytest.approx(0.5)
     assert DA.claim_e(_da(entries), {"b-spline": cost["b-spline"]})["verdict"] == "reproduced"

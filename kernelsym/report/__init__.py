@@ -119,7 +119,8 @@ class _Stages:
 WORKERS = 2
 
 
-def _start_shocktubes(kernels, particles: int, placement: str = "cell", extra=(), stability=(), figures=None):
+def _start_shocktubes(kernels, particles: int, placement: str = "cell", extra=(), stability=(), figures=None,
+                      first=None):
     """Start the report's workers and submit their tasks, so they overlap the analysis; None to run them here.
 
     Returns ``(pool, shock-tube futures, zone futures, figures future or None)``. ``kernels`` run through the shock tube at the
@@ -142,6 +143,8 @@ def _start_shocktubes(kernels, particles: int, placement: str = "cell", extra=()
     pool = ProcessPoolExecutor(min(WORKERS if _cold(stability) else 1, os.cpu_count() or 1),
                                mp_context=multiprocessing.get_context("spawn"), initializer=worker_init)
     early = submit_all(pool, figures_task, [figures])[0] if figures is not None else None
+    if first is not None:  # (fn, items, futures list to fill): the longest tasks, started before the shock tubes
+        first[2].extend(submit_all(pool, first[0], first[1]))
     shock = submit_all(pool, D.shock_task, _tasks(kernels, extra, particles, placement))
     return pool, shock, submit_all(pool, S.zone_task, stability), early
 
@@ -454,12 +457,18 @@ def make_report(kernels, shock_kernels, out_dir, *, pdf: bool = True, figures: b
         raise KernelError(f"dehnen_aly must be one of {', '.join(DA.LEVELS)} or None, got {dehnen_aly!r}")
     da_jobs = DA.jobs(*DA.selected(kernels), dehnen_aly) if dehnen_aly else []
     early = (kernels, Path(tempfile.mkdtemp(prefix=".figures-", dir=out_dir))) if figures else None
-    started = _start_shocktubes(shock_kernels, particles, placement, extra, kernels, early)
+    # the section's simulating tasks (minutes on a loaded machine) start right after Figs. 2-6, its relation-only
+    # ones queue behind the zones; all are collected last
+    heavy = [j for j in da_jobs if j[2]]
+    first = (DA.kernel_task, heavy, []) if heavy else None
+    started = _start_shocktubes(shock_kernels, particles, placement, extra, kernels, early, first)
     da_futures = None
-    if started and da_jobs:  # queued behind the zones and shock tubes: collected last
+    if started and da_jobs:
         from sph.studies.pool import submit_all
 
-        da_futures = submit_all(started[0], DA.kernel_task, da_jobs)
+        rest = iter(submit_all(started[0], DA.kernel_task, [j for j in da_jobs if not j[2]]))
+        done = iter(first[2] if first else [])
+        da_futures = [next(done) if j[2] else next(rest) for j in da_jobs]
     if early is not None:
         early = (*early, started[3]) if started else shutil.rmtree(early[1], ignore_errors=True)
     fig_paths, notes, fig7_runs = {}, {}, []

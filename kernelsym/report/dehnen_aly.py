@@ -72,7 +72,7 @@ THRESHOLDS = {
     "MUCH": "'much better' convergence: the quartic's Gresho L1 at the largest particle number at least 1.5 times "
             "below the cubic's",
     "ORDER_GAIN": "and its convergence order at least 0.3 higher (the orders of a 2D Gresho run are ~0.3-1.2)",
-    "SUBLINEAR": "sub-linear cost: the log-log slope of the wall time per step against N at most 0.9 (a slope "
+    "SUBLINEAR": "sub-linear cost: the log-log slope of the CPU time per step against N at most 0.9 (a slope "
                  "within 0.1 of 1 is linear within the timing noise of a shared machine)",
     "NO_GAIN": "more neighbours do not remove the error when the Gresho L1 at the largest N is at least 0.8 times "
                "that at the middle N (at most a 20 % gain for doubling N)",
@@ -117,18 +117,29 @@ def _sim_neighbours(onset, level: str) -> list[float]:
 
 
 def _cost(kernel) -> list[dict]:
-    """Wall time per step of the box solver (sc, COST_CELLS^3 particles, COST_STEPS steps) at each COST_NEIGHBOURS."""
+    """The box solver's CPU time per step (sc, COST_CELLS^3 particles, one thread) at each COST_NEIGHBOURS: the
+    thread's CPU time of a run of COST_STEPS + 5 steps minus that of a run of 5 (the set-up cancels), over
+    COST_STEPS; CPU, not wall time, so that other jobs on the machine do not enter (the wall time is kept)."""
     from kernelsym.numeric.lattices import alpha_for_neighbours
     from sph.studies.boxstudy import numeric_kernel, run_box_pairing
 
     nk = numeric_kernel(kernel, 3)
     run_box_pairing(kernel, dim=3, lattice="sc", alpha=1.0, cells=(5, 5, 5), t_end=0.2)  # compiled before timing
+    dt = 0.15 / math.sqrt(1.4)  # the pairing scene's step at p = rho = 1, gamma = 1.4
+
+    def timed(alpha, steps):
+        t0 = time.thread_time()
+        r = run_box_pairing(kernel, dim=3, lattice="sc", alpha=alpha, cells=(COST_CELLS,) * 3, noise=1e-6,
+                            t_end=steps * dt * (1 - 1e-9), seed=1, threads=1)
+        return time.thread_time() - t0, r
+
     out = []
     for n in COST_NEIGHBOURS:
         alpha = alpha_for_neighbours(nk.support, 3, n)
-        r = run_box_pairing(kernel, dim=3, lattice="sc", alpha=alpha, cells=(COST_CELLS,) * 3, noise=1e-6,
-                            t_end=COST_STEPS * 0.15 / math.sqrt(1.4) * (1 - 1e-9), seed=1)
-        out.append({"neighbours": n, "particles": r["particles"], "steps": r["steps"],
+        short, _ = timed(alpha, 5)
+        long, r = timed(alpha, COST_STEPS + 5)
+        out.append({"neighbours": n, "particles": r["particles"], "steps": COST_STEPS,
+                    "cpu_s_per_step": max(long - short, 0.0) / COST_STEPS,
                     "wall_s_per_step": r["run_s"] / max(r["steps"], 1)})
     return out
 
@@ -312,14 +323,21 @@ def claim_b(da: dict) -> dict:
             bits = []
             for lat, s in sim.items():
                 o = onsets[lat]
-                below = [r for r in e["runs"] if r["lattice"] == lat and o and r["neighbours"] < o["neighbours"]]
-                above = [r for r in e["runs"] if r["lattice"] == lat and o and r["neighbours"] > o["neighbours"]]
-                agree = all(not r["clumped"] for r in below) and all(r["clumped"] for r in above)
-                consistent &= agree
-                runs += [f"{k} {lat} N={r['neighbours']:g}" for r in below + above]
-                bits.append(f"{lat} " + ("clumps from " + f"{s['onset']:g}" + (f", not at {s['below']:g}" if
-                                                                              s["below"] is not None else "")
-                                         if s["onset"] is not None else f"no clumping up to {s['largest']:g}"))
+                mine = [r for r in e["runs"] if r["lattice"] == lat]
+                above = [r for r in mine if o and r["neighbours"] > o["neighbours"]]
+                early = [r for r in mine if r["clumped"] and (o is None or r["neighbours"] < o["neighbours"])]
+                confirmed = any(r["clumped"] for r in above)
+                consistent &= confirmed
+                runs += [f"{k} {lat} N={r['neighbours']:g}" for r in mine]
+                bit = f"{lat} " + ("clumps from " + f"{s['onset']:g}" + (f", not at {s['below']:g}" if
+                                                                          s["below"] is not None else "")
+                                   if s["onset"] is not None else f"no clumping up to {s['largest']:g}")
+                if not confirmed:
+                    bit += " (no run above the critical N clumped by the end time)"
+                if early:
+                    bit += (" (clumped below the critical N at " + ", ".join(f"{r['neighbours']:g}" for r in early)
+                            + ", where the lattice only shears: a shear grown non-linear)")
+                bits.append(bit)
             parts.append(f"{e['name']}: relation {cell}; simulation {'; '.join(bits)}")
         else:
             parts.append(f"{e['name']}: relation {cell}; not simulated at this level")
@@ -409,11 +427,11 @@ def claim_d(da: dict) -> dict:
                   [f"gresho {k} N=60 P={p}" for k in ORDERED for p in ORDER_PARTICLES], ["tab:da-gresho"])
 
 
-def slope(rows: list[dict]) -> float | None:
-    """The least-squares slope of log(wall time per step) against log N."""
+def slope(rows: list[dict], key: str = "cpu_s_per_step") -> float | None:
+    """The least-squares slope of log(CPU time per step) against log N."""
     import numpy as np
 
-    pts = [(r["neighbours"], r["wall_s_per_step"]) for r in rows or () if r.get("wall_s_per_step")]
+    pts = [(r["neighbours"], r[key]) for r in rows or () if r.get(key)]
     if len(pts) < 2:
         return None
     return float(np.polyfit(np.log([n for n, _ in pts]), np.log([t for _, t in pts]), 1)[0])
@@ -433,7 +451,7 @@ def claim_e(da: dict, costs: dict) -> dict:
     verdict = REPRODUCED if len(below) == len(slopes) else NOT if len(linear) == len(slopes) else PARTLY
     setup = f"{COST_CELLS ** 3} particles, sc, N = {COST_NEIGHBOURS[0]:g}-{COST_NEIGHBOURS[-1]:g}"
     return _claim("da-cost-sublinear", text, verdict,
-                  f"wall time per step of the box solver ({setup}): log-log slope " +
+                  f"CPU time per step of the box solver ({setup}, one thread): log-log slope " +
                   ", ".join(f"{ks[k]['name']} {s:.2f}" for k, s in slopes.items()) + " (measured in this run)",
                   {"slope": slopes}, [f"cost {k}" for k in slopes], ["tab:da-cost"])
 
@@ -513,7 +531,7 @@ def timing_macros(timing: dict) -> list[str]:
     for kid, rows in sorted((t.get("cost") or {}).items()):
         for r in rows:
             lines.append(rf"\expandafter\def\csname ksdacost@{escape(kid)}@{r['neighbours']:g}\endcsname"
-                         rf"{{{1e3 * r['wall_s_per_step']:.2f}}}")
+                         rf"{{{1e3 * r['cpu_s_per_step']:.2f}}}")
         s = slope(rows)
         if s is not None:
             lines.append(rf"\expandafter\def\csname ksdacost@{escape(kid)}@slope\endcsname{{{s:.2f}}}")
@@ -626,23 +644,26 @@ def latex(data: dict) -> str:
             body.append(" & ".join([escape(e["name"]), r["lattice"], f"${r['neighbours']:g}$", f"${r['alpha']:.3f}$",
                                     str(r["particles"]), r"\textcolor{bad}{yes}" if r["clumped"] else
                                     r"\textcolor{ok}{no}", at, f"${num(r['min_separation_over_nearest'], 3)}$",
+                                    r"\textcolor{bad}{yes}" if r["pairs_predicted"] else "no",
                                     escape(r["fastest_branch"] or "none")]) + r" \\")
-        out += [r"\begin{longtable}{@{}l l r r r l r r l@{}}",
+        out += [r"\begin{longtable}{@{}l l r r r l r r l l@{}}",
                 r"\caption{The perturbed-lattice runs (\texttt{sph pairing --dim 3}, seed 1): $N$, $\alpha$, the "
                 r"box's particles, whether and when it clumped, the smallest separation over the nearest-neighbour "
-                r"distance, and the branch of the box mode the relation makes grow fastest (none: every box mode "
-                r"is stable).}\label{tab:da-runs} \\",
+                r"distance, whether the relation makes a longitudinal box mode grow (the box pairs; no: at most it "
+                r"shears), and the branch of the box mode it makes grow fastest (none: every box mode is "
+                r"stable).}\label{tab:da-runs} \\",
                 r"\toprule", r"Kernel & lattice & $N$ & $\alpha$ & particles & clumped & at $t$ & "
-                r"$\min\Delta x/\Delta x_0$ & fastest mode \\", r"\midrule", r"\endfirsthead",
+                r"$\min\Delta x/\Delta x_0$ & box pairs & fastest \\", r"\midrule", r"\endfirsthead",
                 r"\toprule", r"Kernel & lattice & $N$ & $\alpha$ & particles & clumped & at $t$ & "
-                r"$\min\Delta x/\Delta x_0$ & fastest mode \\", r"\midrule", r"\endhead",
+                r"$\min\Delta x/\Delta x_0$ & box pairs & fastest \\", r"\midrule", r"\endhead",
                 r"\bottomrule", r"\endlastfoot", *body, r"\end{longtable}", ""]
     costed = [e for e in ks if e["id"] in (COSTED[da["level"]]) or e["source"] == "user"]
     cs = da["cost_setup"]
     body = [" & ".join([escape(e["name"])] + [rf"\ksdacost{{{escape(e['id'])}}}{{{n:g}}}" for n in cs["neighbours"]]
                        + [rf"\ksdacost{{{escape(e['id'])}}}{{slope}}"]) + r" \\" for e in costed]
     out += [r"\begin{table}[htbp]", r"\centering",
-            rf"\caption{{Cost: the box solver's wall time per step (ms, one thread, compilation excluded) on an sc "
+            rf"\caption{{Cost: the box solver's CPU time per step (ms, one thread, compilation and set-up excluded) "
+            rf"on an sc "
             rf"box of {cs['particles']} particles ({cs['steps']} steps) against $N$, and the slope of its logarithm "
             r"against $\log N$; measured by this run (load average \ksload), so these numbers and claim (e) come from "
             r"\texttt{report-timing.tex}, not from \texttt{report.tex}.}\label{tab:da-cost}",

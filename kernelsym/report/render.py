@@ -120,6 +120,12 @@ def _summary(data: dict) -> str:
         items.append("Exact partitions of unity ($M = 1$, $N = 0$ for every $u/d$): " + "; ".join(
             rf"{_kname(names.get(k, k))} at $\alpha = {', '.join(f'{a:g}' for a in al)}$" for k, al in exact.items())
             + (r" (Figures~\ref{fig:fig2}--\ref{fig:fig5})." if "fig:fig5" in labels(data) else "."))
+    da = data.get("dehnen_aly")
+    if da and da.get("claims"):  # the 2D/3D section: its verdicts (the measured cost claim through its macro)
+        items.append(r"Dehnen \& Aly's claims in 3D (Section~\ref{sec:dehnen-aly}, " + escape(da["level"]) + " level): "
+                     + "; ".join(f"({'abcdef'[i]}) " + (r"\verdict{\ksdacostcolour}{\ksdacostverdict}"
+                                                       if c["id"] == "da-cost-sublinear" else _v(c))
+                                 for i, c in enumerate(da["claims"])) + ".")
     text = head + "\n\\begin{itemize}\\setlength{\\itemsep}{0pt}\\setlength{\\parskip}{0pt}\n" + \
         "\n".join(rf"\item {t}" for t in items) + "\n\\end{itemize}\n"
     if data["failures"]:
