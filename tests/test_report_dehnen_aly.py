@@ -159,3 +159,28 @@ def test_levels_are_exclusive_and_checked(tmp_path, capsys):
     assert "error:" in capsys.readouterr().err
     with pytest.raises(Exception, match="dehnen_aly must be one of quick, full"):
         make_report([catalogue.get("b-spline")], [], tmp_path / "s", pdf=False, figures=False, dehnen_aly="fast")
+
+
+def test_results_are_cached_by_their_key_and_verified(tmp_path, monkeypatch):
+    """A job's deterministic entry is read back only under its own key; the cost is never cached."""
+    monkeypatch.setattr(DA, "_cache_path", lambda key: tmp_path / f"{abs(hash(key)) % 97}.json")
+    monkeypatch.setattr(DA, "RELATION_GRID", {"quick": (30.0, 60.0), "full": (30.0, 60.0)})
+    monkeypatch.setattr(DA, "LATTICES", ("sc",))
+    job = (catalogue.get("wendland-c2-3d"), "quick", False, False, False)
+    first, cost, _ = DA.kernel_task(job)
+    assert cost is None and first["relation"]["sc"]["pairs"] == [False, False] and not first["errors"]
+
+    def boom(job):
+        raise AssertionError("computed again")
+
+    monkeypatch.setattr(DA, "_compute", boom)
+    assert DA.kernel_task(job)[0] == first  # read back
+    path = DA._cache_path(DA.cache_key(job))
+    stored = json.loads(path.read_text())
+    path.write_text(json.dumps({**stored, "key": stored["key"] + "x"}))  # another job's file
+    with pytest.raises(AssertionError, match="computed again"):
+        DA.kernel_task(job)
+    monkeypatch.setenv(DA.CACHE_ENV, "0")
+    path.write_text(json.dumps(stored))
+    with pytest.raises(AssertionError, match="computed again"):  # the opt-out
+        DA.kernel_task(job)

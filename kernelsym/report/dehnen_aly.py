@@ -174,13 +174,104 @@ def _try(errors: list, what: str, fn, *args):
         return None
 
 
+#: the on-disk cache of the section's deterministic results (``$KERNELSYM_CACHE/report-dehnen-aly``); set
+#: ``KERNELSYM_DA_CACHE=0`` to compute everything afresh
+CACHE_ENV, CACHE_FORMAT = "KERNELSYM_DA_CACHE", "kernelsym-dehnen-aly/1"
+_SOURCES = ("kernelsym.report.dehnen_aly", "sph.studies.pairingonset", "sph.studies.boxstudy", "sph.solver.box",
+            "sph.solver.boxloops", "sph.solver.boxgen", "sph.solver.truncation", "sph.scenes.boxpairing",
+            "sph.scenes.boxlattice", "kernelsym.numeric.dispersion", "kernelsym.numeric.lattices",
+            "kernelsym.analysis.fourier", "sph.studies.gresho", "sph.scenes.gresho", "kernelsym.numeric.codegen")
+
+
+def _source_digest() -> str:
+    """A digest of the code the cached results depend on (these modules' source, numpy's and numba's versions)."""
+    import hashlib
+    import importlib
+    from pathlib import Path
+
+    import numba
+    import numpy
+
+    digest = hashlib.sha256(f"{numpy.__version__} {numba.__version__}".encode())
+    for name in _SOURCES:
+        digest.update(Path(importlib.import_module(name).__file__).read_bytes())
+    return digest.hexdigest()
+
+
+def cache_key(job: tuple) -> str:
+    """Everything one kernel's deterministic results depend on: the code, the kernel's exact data, the level and
+    the section's settings (the cost, a measurement, is never cached)."""
+    import sympy as sp
+
+    kernel, level, simulate, _, gresho = job
+    settings = [RELATION_GRID[level], LATTICES, SIM_FACTORS, SIM_NO_ONSET, FULL_NEIGHBOURS, T_END, NOISE,
+                GRESHO_NEIGHBOURS, GRESHO_PARTICLES, ORDER_NEIGHBOURS, ORDER_PARTICLES, ORDERED]
+    return "\n".join([CACHE_FORMAT, _source_digest(), kernel.id, kernel.name, sp.srepr(kernel.w),
+                      sp.srepr(kernel.support), level, str(bool(simulate)), str(bool(gresho)), repr(settings)])
+
+
+def _cache_path(key: str):
+    import hashlib
+
+    from kernelsym.numeric.generated import cache_dir
+
+    return cache_dir() / "report-dehnen-aly" / f"{hashlib.sha256(key.encode()).hexdigest()[:24]}.json"
+
+
+def cached(job: tuple) -> dict | None:
+    """The entry stored for ``job``, when caching is on and the stored key equals this job's (else None)."""
+    import json
+    import os
+
+    if os.environ.get(CACHE_ENV, "1") == "0":
+        return None
+    key = cache_key(job)
+    try:
+        stored = json.loads(_cache_path(key).read_text(encoding="utf-8"))
+    except (OSError, ValueError, UnicodeDecodeError):
+        return None
+    if not isinstance(stored, dict) or stored.get("key") != key or not isinstance(stored.get("entry"), dict):
+        return None  # another job's file (a hash collision) or a damaged one: compute afresh
+    return stored["entry"]
+
+
+def store(job: tuple, entry: dict) -> None:
+    """Keep ``entry`` (complete: no test failed) for the next report; a cache that cannot be written is skipped."""
+    import os
+
+    from kernelsym.outfiles import dumps, write_atomic
+
+    if os.environ.get(CACHE_ENV, "1") == "0" or entry["errors"]:
+        return
+    key = cache_key(job)
+    try:
+        path = _cache_path(key)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_atomic(path, dumps({"key": key, "entry": entry}))
+    except Exception:  # noqa: BLE001 - a cache is an optimisation: a read-only or full disk costs time, not results
+        pass
+
+
 def kernel_task(job: tuple) -> tuple:
-    """One kernel's tests (picklable, module level): ``(entry, cost rows)``; the entry is deterministic (it goes
-    to report.json and report.tex), the cost rows are a measurement (they go to ``timing``)."""
+    """One kernel's tests (picklable, module level): ``(entry, cost rows, seconds)``; the entry is deterministic
+    (it goes to report.json and report.tex; read from the cache of :func:`cached` when the same code computed it
+    for the same kernel and settings), the cost rows are a measurement (they go to ``timing``, never cached)."""
+    kernel, level, simulate, cost, gresho = job
+    t0 = time.perf_counter()
+    entry = cached(job)
+    if entry is None:
+        entry = _compute(job)
+        store(job, entry)
+    errors = entry["errors"]
+    costs = _try(errors, "cost", _cost, kernel) if cost else None
+    return entry, costs, time.perf_counter() - t0
+
+
+def _compute(job: tuple) -> dict:
+    """One kernel's deterministic tests: the Fourier sign, the relation, the simulations, the Gresho runs."""
     from sph.studies.pairingonset import relation_onset, run_task, simulated_onset
 
     kernel, level, simulate, cost, gresho = job
-    t0 = time.perf_counter()
     errors: list = []
     entry = {"id": kernel.id, "name": kernel.name, "source": "user" if is_user(kernel) else "catalogue",
              "fourier3": _try(errors, "fourier", _fourier, kernel), "relation": {}, "runs": [], "simulation": {}}
@@ -204,9 +295,8 @@ def kernel_task(job: tuple) -> tuple:
         entry["runs"] += rows
         entry["simulation"][lat] = simulated_onset([{**r, "error": None} for r in rows])
     entry["gresho"] = _try(errors, "gresho", _gresho, kernel) if gresho else None
-    costs = _try(errors, "cost", _cost, kernel) if cost else None
     entry["errors"] = errors
-    return entry, costs, time.perf_counter() - t0
+    return entry
 
 
 def section(kernels, user_kernels, level: str, results=None) -> tuple[dict, dict]:
