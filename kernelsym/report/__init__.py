@@ -140,7 +140,8 @@ def _start_shocktubes(kernels, particles: int, placement: str = "cell", extra=()
 
     from sph.studies.pool import submit_all, worker_init  # Ctrl-C is the parent's: it stops the worker
 
-    pool = ProcessPoolExecutor(min(WORKERS if _cold(stability) else 1, os.cpu_count() or 1),
+    many = _cold(stability) or (first is not None and len(first[1]) > 1)  # several simulating tasks: minutes each
+    pool = ProcessPoolExecutor(min(WORKERS if many else 1, os.cpu_count() or 1),
                                mp_context=multiprocessing.get_context("spawn"), initializer=worker_init)
     early = submit_all(pool, figures_task, [figures])[0] if figures is not None else None
     if first is not None:  # (fn, items, futures list to fill): the longest tasks, started before the shock tubes
