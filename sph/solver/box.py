@@ -30,15 +30,15 @@ STOPPED = 8
 
 def bytes_per_particle(dim: int, neighbours: float | None = None) -> int:
     """Memory of the numba backend per particle: the state x, v, a, vh (D each), e, m, rho, de, eh and the
-    cell-ordered copies xs, vs, accs, xref (D each), es, ms, rhos, Ps, cs, des, nearest, moved (float64); cell,
-    order, cell of sorted, npair, listed (int64); x0 and one projection basis (D each, the scenes' observers); the
-    neighbour list (:func:`neighbour_slots` int32 entries at the neighbour number within c h + skin) at
-    ``neighbours`` per particle within c h (default: the M4 spline's at alpha = 1.3, the benchmarks' scene: 21.2
-    in 2D, 73.6 in 3D)."""
-    floats = 4 * dim + 5 + 4 * dim + 8 + 2 * dim
+    cell-ordered copies xs, vs, accs, xref (D each), es, ms, rhos, Ps, cs, des, moved (float64); cell, order,
+    listed (int64); x0 and one projection basis (D each, the scenes' observers); the neighbour list
+    (:func:`neighbour_slots` int32 entries at the neighbour number within c h + skin) at ``neighbours`` per
+    particle within c h (default: the M4 spline's at alpha = 1.3, the benchmarks' scene: 21.2 in 2D, 73.6 in
+    3D). The passes' halo rows (one row of cells per block) are a few per cent of the copies."""
+    floats = 4 * dim + 5 + 4 * dim + 7 + 2 * dim
     if neighbours is None:
         neighbours = _BALL[dim] * 2.6 ** dim
-    return 8 * (floats + 5) + CELL_BYTES + 4 * neighbour_slots(neighbours * (1 + SKIN) ** dim)
+    return 8 * (floats + 3) + CELL_BYTES + 4 * neighbour_slots(neighbours * (1 + SKIN) ** dim)
 
 
 CELL_BYTES = 8
@@ -125,9 +125,11 @@ _BALL = {2: math.pi, 3: 4 * math.pi / 3}
 
 
 def neighbour_slots(neighbours: float) -> int:
-    """Entries of a particle's neighbour list: 1.25 times the mean neighbour number plus 8 (a lattice has the
-    mean everywhere; a particle with more is searched again in the force pass, the same sums, only slower)."""
-    return int(1.25 * neighbours) + 8
+    """Entries of a particle's neighbour list: 0.9 times the mean neighbour number plus 8. A list holds each
+    pair once (the partners after the particle in cell order: half the neighbours on average, up to about
+    half plus a cell's worth for the first particle of a cell, 24 of a mean of 26.5 on the 2D benchmark
+    lattice); a particle with more is searched again when its list is read (the same sums, only slower)."""
+    return int(0.9 * neighbours) + 8
 
 
 def neighbour_list(n: int, dim: int, lengths, reach: float) -> np.ndarray:
@@ -139,8 +141,8 @@ def neighbour_list(n: int, dim: int, lengths, reach: float) -> np.ndarray:
     return np.empty((n, neighbour_slots(mean)), dtype=np.int32)
 
 
-WORK = ("xs", "vs", "accs", "es", "ms", "rhos", "Ps", "css", "des", "nearest", "cell", "count", "start", "order",
-        "npair", "xref", "moved", "listed", "meta")
+WORK = ("xs", "vs", "accs", "es", "ms", "rhos", "Ps", "css", "des", "cell", "count", "start", "order", "xref",
+        "moved", "listed", "meta")
 """The names of :func:`work_arrays`' buffers, in their order."""
 
 
@@ -150,9 +152,9 @@ def work_arrays(n: int, dim: int, ncell: np.ndarray) -> tuple:
     builds the lists."""
     f = np.empty
     total = int(np.prod(ncell))
-    return (f((dim, n)), f((dim, n)), f((dim, n)), f(n), f(n), f(n), f(n), f(n), f(n), f(n),
+    return (f((dim, n)), f((dim, n)), f((dim, n)), f(n), f(n), f(n), f(n), f(n), f(n),
             f(n, dtype=np.int64), f(total, dtype=np.int64), f(total + 1, dtype=np.int64), f(n, dtype=np.int64),
-            f(n, dtype=np.int64), f((dim, n)), f(n), f(n, dtype=np.int64), np.zeros(3, dtype=np.int64))
+            f((dim, n)), f(n), f(n, dtype=np.int64), np.zeros(3, dtype=np.int64))
 
 
 def neighbour_table(ncell: np.ndarray, lengths: np.ndarray, span: int = SPAN) -> tuple[np.ndarray, np.ndarray]:

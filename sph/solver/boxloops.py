@@ -53,6 +53,8 @@ SPAN = 1
 IMAGES = 32
 """An entry of the neighbour list is j IMAGES + image (:func:`_listed`): the 3^D images fit below 32, and a
 bit shift and a mask decode it (an integer division per pair cost more than the search it saves)."""
+BLOCKS = 64
+"""At most this many blocks of rows of cells in the pair passes (:func:`_blocks`), shared out over the threads."""
 STOPPED = 8
 """``code`` of :func:`advance` when a scene's stop condition (rms growth or a close pair) was met."""
 
@@ -209,18 +211,46 @@ def build_lists(xs, start, ncell, lengths, radius, near, listed):
                         y1 = xs[1, s] - m1 * L1
                         y2 = xs[2, s] - m2 * L2 if DIM == 3 else 0.0
                         count = listed[s]
-                        for j in range(j0, j1):
+                        for j in range(max(j0, s + 1), j1):
                             d0 = y0 - xs[0, j]
                             d1 = y1 - xs[1, j]
                             r2 = d0 * d0 + d1 * d1
                             if DIM == 3:
                                 d2 = y2 - xs[2, j]
                                 r2 += d2 * d2
-                            if r2 < radius2 and j != s:
+                            if r2 < radius2:
                                 if count < slots:
                                     near[s, count] = j * IMAGES + image
                                 count += 1
                         listed[s] = count
+        shifts = image_shifts(lengths)
+        for s in range(first, last):
+            if listed[s] <= slots:
+                _by_distance(near[s], listed[s], s, xs, shifts)
+
+
+@njit(cache=True, error_model="numpy", boundscheck=False)
+def _by_distance(entries, count, s, xs, shifts):
+    """Sort entries[:count] of particle s by distance (insertion sort; ties in their order of finding): the
+    passes then meet the pairs nearest first, and the branches of the kernel's pieces and of the reach follow
+    a pattern the processor predicts (one change of piece per particle, not one every few pairs)."""
+    dist = np.empty(count)
+    for k in range(count):
+        j, image = _listed(entries[k])
+        r2 = 0.0
+        for a in range(DIM):
+            d = (xs[a, s] - shifts[image, a]) - xs[a, j]
+            r2 += d * d
+        dist[k] = r2
+    for k in range(1, count):
+        key, entry = dist[k], entries[k]
+        i = k - 1
+        while i >= 0 and dist[i] > key:
+            dist[i + 1] = dist[i]
+            entries[i + 1] = entries[i]
+            i -= 1
+        dist[i + 1] = key
+        entries[i + 1] = entry
 
 
 @njit(cache=True, error_model="numpy", boundscheck=False)
@@ -235,39 +265,100 @@ def image_shifts(lengths):
     return shifts
 
 
+@njit(cache=True, error_model="numpy", boundscheck=False, inline="always")
+def _blocks(ncell, start):
+    """(blocks, rows, particles per row's first index stride): the pair passes' fixed partition of the cell order
+    into blocks of whole rows of cells along the first axis (at least 2 rows each, at most :data:`BLOCKS`; one
+    block below 4 rows): it depends on the cells only, never on the threads."""
+    n0 = ncell[0]
+    per_row = ncell[1] * ncell[2] if DIM == 3 else ncell[1]
+    blocks = min(n0 // 2, BLOCKS) if n0 >= 4 else 1
+    return blocks, n0, per_row
+
+
+@njit(cache=True, error_model="numpy", boundscheck=False, inline="always")
+def _block_range(b, blocks, n0, per_row, start):
+    """(first, end, end of the next row, first of the last row) of block b: its particles are first .. end - 1;
+    its pairs reach beyond it only into the next block's first row (end .. next row's end - 1) and, for block 0,
+    into the last row across the box (last row's first .. N - 1)."""
+    row0 = b * n0 // blocks
+    row1 = (b + 1) * n0 // blocks
+    first = start[row0 * per_row]
+    end = start[row1 * per_row]
+    nxt = start[(row1 + 1) * per_row] if b + 1 < blocks else end
+    return first, end, nxt, start[(n0 - 1) * per_row]
+
+
 @njit(cache=True, error_model="numpy", boundscheck=False, parallel=PARALLEL)
-def density_pass(xs, ms, near, listed, xref, start, ncell, lengths, shifts, h, reach, radius, rhos, npair,
-                 nearest):
-    """Eq. (13) in cell order over the neighbour lists: rhos[s] = m_s W(0) + sum_j m_j W_sj over the listed j
-    within c h (in list order), npair[s] = how many, nearest[s] = the smallest r_sj^2 of those (inf when alone)."""
+def density_pass(xs, ms, near, listed, xref, start, ncell, lengths, shifts, h, reach, radius, rhos, halo, tally):
+    """Eq. (13) in cell order over the (half) neighbour lists: rhos[s] = m_s W(0) + sum_j m_j W_sj over the
+    pairs within c h. Each pair (s, j > s) is evaluated once and summed into both particles, block by block
+    (:func:`_blocks`): s first, in list order, into its own sum, the partner into its sum (or the block's halo
+    row, added after the pass in block order), so the sums' order is fixed by the cells, whatever the threads.
+    tally[b] = (pairs within c h, the smallest r^2 of them) of block b."""
     hinv = 1.0 / h
     norm = hinv ** DIM
     w0 = kernel_w(0.0) * norm
     reach2 = reach * reach
     slots = near.shape[1]
-    for s in prange(xs.shape[1]):
-        entries = near[s] if listed[s] <= slots else _listed_again(s, xref, start, ncell, lengths, radius,
-                                                                    listed[s])
-        x0, x1 = xs[0, s], xs[1, s]
-        x2 = xs[2, s] if DIM == 3 else 0.0
-        rho = 0.0
-        count = 0
+    blocks, n0, per_row = _blocks(ncell, start)
+    for b in prange(blocks):
+        first, end, nxt, wrap = _block_range(b, blocks, n0, per_row, start)
+        for s in range(first, end):
+            rhos[s] = 0.0
+        for s in range(nxt - end):
+            halo[b, s, 0] = 0.0
+        if b == 0:
+            for s in range(start[n0 * per_row] - wrap):
+                halo[blocks, s, 0] = 0.0
+        pairs = 0
         close = math.inf
-        for k in range(listed[s]):
-            j, image = _listed(entries[k])
-            d0 = (x0 - shifts[image, 0]) - xs[0, j]
-            d1 = (x1 - shifts[image, 1]) - xs[1, j]
-            r2 = d0 * d0 + d1 * d1
-            if DIM == 3:
-                d2 = (x2 - shifts[image, 2]) - xs[2, j]
-                r2 += d2 * d2
-            if r2 < reach2:
-                rho += ms[j] * kernel_w(math.sqrt(r2) * hinv)
-                count += 1
-                close = min(close, r2)
-        rhos[s] = ms[s] * w0 + rho * norm
-        npair[s] = count
-        nearest[s] = close
+        for s in range(first, end):
+            entries = near[s] if listed[s] <= slots else _listed_again(s, xref, start, ncell, lengths, radius,
+                                                                        listed[s])
+            x0, x1 = xs[0, s], xs[1, s]
+            x2 = xs[2, s] if DIM == 3 else 0.0
+            mi = ms[s]
+            rho = 0.0
+            for k in range(listed[s]):
+                j, image = _listed(entries[k])
+                d0 = (x0 - shifts[image, 0]) - xs[0, j]
+                d1 = (x1 - shifts[image, 1]) - xs[1, j]
+                r2 = d0 * d0 + d1 * d1
+                if DIM == 3:
+                    d2 = (x2 - shifts[image, 2]) - xs[2, j]
+                    r2 += d2 * d2
+                if r2 < reach2:
+                    wij = kernel_w(math.sqrt(r2) * hinv)
+                    rho += ms[j] * wij
+                    # the partner's share: written out here, not through a helper (an inlined function's
+                    # array arguments cost two reference counts per pair: three times the pass)
+                    if j < end:
+                        rhos[j] += mi * wij
+                    elif j < nxt:
+                        halo[b, j - end, 0] += mi * wij
+                    else:
+                        halo[blocks, j - wrap, 0] += mi * wij
+                    pairs += 1
+                    close = min(close, r2)
+            rhos[s] += rho
+        tally[b, 0] = pairs
+        tally[b, 1] = close
+    _add_halo(blocks, n0, per_row, start, halo, 0, rhos)
+    for s in prange(xs.shape[1]):
+        rhos[s] = ms[s] * w0 + rhos[s] * norm
+
+
+@njit(cache=True, error_model="numpy", boundscheck=False)
+def _add_halo(blocks, n0, per_row, start, halo, k, own):
+    """own[j] += the halo rows' component k, block by block (each row of cells receives one halo at most)."""
+    for b in range(blocks):
+        first, end, nxt, wrap = _block_range(b, blocks, n0, per_row, start)
+        for j in range(end, nxt):
+            own[j] += halo[b, j - end, k]
+        if b == 0 and blocks > 1:
+            for j in range(wrap, start[n0 * per_row]):
+                own[j] += halo[blocks, j - wrap, k]
 
 
 @njit(cache=True, error_model="numpy", boundscheck=False, parallel=PARALLEL)
@@ -288,48 +379,93 @@ def _listed(entry):
 
 
 @njit(cache=True, error_model="numpy", boundscheck=False, parallel=PARALLEL)
-def force_pass(xs, vs, ms, Ps, near, listed, xref, start, ncell, lengths, shifts, h, reach, radius, accs, des):
+def force_pass(xs, vs, ms, Ps, near, listed, xref, start, ncell, lengths, shifts, h, reach, radius, accs, des,
+               halo):
     """Eqs. (14)-(15) in cell order: accs[:, s] = -sum_j m_j (P_s + P_j) grad_s W_sj,
-    des[s] = 1/2 sum_j m_j (P_s + P_j) v_sj . grad_s W_sj, over the listed j within c h (in list order; a
-    particle whose list did not fit has it searched again, :func:`_listed_again`, the same entries)."""
+    des[s] = 1/2 sum_j m_j (P_s + P_j) v_sj . grad_s W_sj, each pair within c h evaluated once (f = (P_s + P_j)
+    w'(r/h)/r) and summed into both particles as in :func:`density_pass` (the same blocks and halos, the same
+    fixed order); a particle whose list did not fit has it searched again (:func:`_listed_again`)."""
     hinv = 1.0 / h
     gnorm = hinv ** (DIM + 1)
     reach2 = reach * reach
     slots = near.shape[1]
-    for s in prange(xs.shape[1]):
-        entries = near[s] if listed[s] <= slots else _listed_again(s, xref, start, ncell, lengths, radius,
-                                                                    listed[s])
-        x0, x1 = xs[0, s], xs[1, s]
-        x2 = xs[2, s] if DIM == 3 else 0.0
-        v0, v1 = vs[0, s], vs[1, s]
-        v2 = vs[2, s] if DIM == 3 else 0.0
-        Psi = Ps[s]
-        a0 = a1 = a2 = 0.0
-        de = 0.0
-        for k in range(listed[s]):
-            j, image = _listed(entries[k])
-            d0 = (x0 - shifts[image, 0]) - xs[0, j]
-            d1 = (x1 - shifts[image, 1]) - xs[1, j]
-            r2 = d0 * d0 + d1 * d1
-            d2 = 0.0
-            if DIM == 3:
-                d2 = (x2 - shifts[image, 2]) - xs[2, j]
-                r2 += d2 * d2
-            if r2 < reach2 and r2 > 0.0:
-                r = math.sqrt(r2)
-                f = ms[j] * (Psi + Ps[j]) * kernel_dw(r * hinv) / r
-                a0 -= f * d0
-                a1 -= f * d1
-                vdx = (v0 - vs[0, j]) * d0 + (v1 - vs[1, j]) * d1
+    blocks, n0, per_row = _blocks(ncell, start)
+    for b in prange(blocks):
+        first, end, nxt, wrap = _block_range(b, blocks, n0, per_row, start)
+        for s in range(first, end):
+            for a in range(DIM):
+                accs[a, s] = 0.0
+            des[s] = 0.0
+        for s in range(nxt - end):
+            for a in range(DIM + 1):
+                halo[b, s, a] = 0.0
+        if b == 0:
+            for s in range(start[n0 * per_row] - wrap):
+                for a in range(DIM + 1):
+                    halo[blocks, s, a] = 0.0
+        for s in range(first, end):
+            entries = near[s] if listed[s] <= slots else _listed_again(s, xref, start, ncell, lengths, radius,
+                                                                        listed[s])
+            x0, x1 = xs[0, s], xs[1, s]
+            x2 = xs[2, s] if DIM == 3 else 0.0
+            v0, v1 = vs[0, s], vs[1, s]
+            v2 = vs[2, s] if DIM == 3 else 0.0
+            Psi = Ps[s]
+            mi = ms[s]
+            a0 = a1 = a2 = 0.0
+            de = 0.0
+            for k in range(listed[s]):
+                j, image = _listed(entries[k])
+                d0 = (x0 - shifts[image, 0]) - xs[0, j]
+                d1 = (x1 - shifts[image, 1]) - xs[1, j]
+                r2 = d0 * d0 + d1 * d1
+                d2 = 0.0
                 if DIM == 3:
-                    a2 -= f * d2
-                    vdx += (v2 - vs[2, j]) * d2
-                de += f * vdx
-        accs[0, s] = a0 * gnorm
-        accs[1, s] = a1 * gnorm
-        if DIM == 3:
-            accs[2, s] = a2 * gnorm
-        des[s] = de * 0.5 * gnorm
+                    d2 = (x2 - shifts[image, 2]) - xs[2, j]
+                    r2 += d2 * d2
+                if r2 < reach2 and r2 > 0.0:
+                    r = math.sqrt(r2)
+                    f = (Psi + Ps[j]) * kernel_dw(r * hinv) / r
+                    vdx = (v0 - vs[0, j]) * d0 + (v1 - vs[1, j]) * d1
+                    if DIM == 3:
+                        vdx += (v2 - vs[2, j]) * d2
+                    fj = ms[j] * f
+                    a0 -= fj * d0
+                    a1 -= fj * d1
+                    de += fj * vdx
+                    fi = mi * f
+                    if DIM == 3:
+                        a2 -= fj * d2
+                    if j < end:  # the partner's share, as in density_pass
+                        accs[0, j] += fi * d0
+                        accs[1, j] += fi * d1
+                        if DIM == 3:
+                            accs[2, j] += fi * d2
+                        des[j] += fi * vdx
+                    elif j < nxt:  # (two branches: the block index is unsigned under prange, the last signed)
+                        halo[b, j - end, 0] += fi * d0
+                        halo[b, j - end, 1] += fi * d1
+                        if DIM == 3:
+                            halo[b, j - end, 2] += fi * d2
+                        halo[b, j - end, DIM] += fi * vdx
+                    else:
+                        halo[blocks, j - wrap, 0] += fi * d0
+                        halo[blocks, j - wrap, 1] += fi * d1
+                        if DIM == 3:
+                            halo[blocks, j - wrap, 2] += fi * d2
+                        halo[blocks, j - wrap, DIM] += fi * vdx
+            accs[0, s] += a0
+            accs[1, s] += a1
+            if DIM == 3:
+                accs[2, s] += a2
+            des[s] += de
+    for a in range(DIM):
+        _add_halo(blocks, n0, per_row, start, halo, a, accs[a])  # one view per component and pass
+    _add_halo(blocks, n0, per_row, start, halo, DIM, des)
+    for s in prange(xs.shape[1]):
+        for a in range(DIM):
+            accs[a, s] *= gnorm
+        des[s] *= 0.5 * gnorm
 
 
 @njit(cache=True, error_model="numpy", boundscheck=False)
@@ -357,16 +493,17 @@ def _listed_again(s, xref, start, ncell, lengths, radius, count):
                 k2, m2 = _wrapped(i2 + o2, n2)
                 cc = (k0 * n1 + k1) * n2 + k2
                 image = ((m0 + 1) * 3 + m1 + 1) * 3 + m2 + 1
-                for j in range(start[cc], start[cc + 1]):
+                for j in range(max(start[cc], s + 1), start[cc + 1]):
                     d0 = (xref[0, s] - m0 * L0) - xref[0, j]
                     d1 = (xref[1, s] - m1 * L1) - xref[1, j]
                     r2 = d0 * d0 + d1 * d1
                     if DIM == 3:
                         d2 = (xref[2, s] - m2 * L2) - xref[2, j]
                         r2 += d2 * d2
-                    if r2 < radius2 and j != s:
+                    if r2 < radius2:
                         entries[k] = j * IMAGES + image
                         k += 1
+    _by_distance(entries, count, s, xref, image_shifts(lengths))
     return entries
 
 
@@ -379,8 +516,7 @@ the 10 % left over is far more than the round-off of the distances)."""
 @njit(cache=True, error_model="numpy", boundscheck=False)
 def rebuild(x, v, e, m, work, near, lengths, ncell, radius):
     """Bin the particles into cells, copy the state into cell order and build the neighbour lists afresh."""
-    xs, vs, accs, es, ms, rhos, Ps, css, des, nearest, cell, count, start, order, npair, xref, moved, listed, \
-        meta = work
+    xs, vs, accs, es, ms, rhos, Ps, css, des, cell, count, start, order, xref, moved, listed, meta = work
     bin_cells(x, lengths, ncell, cell, count, start, order)
     gather(x, v, e, m, order, xs, vs, es, ms)
     xref[:, :] = xs
@@ -400,8 +536,7 @@ def derivatives(x, v, e, m, rho, acc, de, work, near, lengths, ncell, h, reach, 
     :data:`KEEP` skins since the last build (``meta[1]`` counts the builds); the sums go over the listed pairs
     within c h. Returns (pairs, smallest pair distance).
     """
-    xs, vs, accs, es, ms, rhos, Ps, css, des, nearest, cell, count, start, order, npair, xref, moved, listed, \
-        meta = work
+    xs, vs, accs, es, ms, rhos, Ps, css, des, cell, count, start, order, xref, moved, listed, meta = work
     fresh = meta[0] == 0
     if not fresh:
         follow(x, v, e, m, order, lengths, xref, xs, vs, es, ms, moved)
@@ -413,22 +548,29 @@ def derivatives(x, v, e, m, rho, acc, de, work, near, lengths, ncell, h, reach, 
     if fresh:
         rebuild(x, v, e, m, work, near, lengths, ncell, radius)
     shifts = image_shifts(lengths)
-    density_pass(xs, ms, near, listed, xref, start, ncell, lengths, shifts, h, reach, radius, rhos, npair, nearest)
+    blocks, n0, per_row = _blocks(ncell, start)
+    widest = 0
+    for r in range(n0):
+        widest = max(widest, start[(r + 1) * per_row] - start[r * per_row])
+    halo = np.empty((blocks + 1, widest, DIM + 1))
+    tally = np.empty((blocks, 2))
+    density_pass(xs, ms, near, listed, xref, start, ncell, lengths, shifts, h, reach, radius, rhos, halo, tally)
     eos(rhos, es, Ps, css, gamma)
-    force_pass(xs, vs, ms, Ps, near, listed, xref, start, ncell, lengths, shifts, h, reach, radius, accs, des)
+    force_pass(xs, vs, ms, Ps, near, listed, xref, start, ncell, lengths, shifts, h, reach, radius, accs, des,
+               halo)
     pairs = 0
     close = math.inf
+    for b in range(blocks):
+        pairs += int(tally[b, 0])
+        close = min(close, tally[b, 1])
     n = x.shape[0]
-    for s in range(n):
-        pairs += npair[s]
-        close = min(close, nearest[s])
     for s in prange(n):
         i = order[s]
         rho[i] = rhos[s]
         de[i] = des[s]
         for a in range(DIM):
             acc[i, a] = accs[a, s]
-    return pairs // 2, math.sqrt(close)
+    return pairs, math.sqrt(close)
 
 
 @njit(cache=True, error_model="numpy", boundscheck=False)

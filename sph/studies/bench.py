@@ -239,17 +239,16 @@ def _rebuilt(solver, p):
 
 
 def _candidates(solver) -> float:
-    """Distance tests of one pass: every particle against every particle of the (2 SPAN + 1)^D cells around its
-    own (self included), each cell under every offset it comes in with (periodic sums of the occupancy)."""
-    import itertools
+    """Distance tests of one build of the (half) neighbour lists: every particle against the particles after it
+    in cell order in the (2 SPAN + 1)^D cells around its own, each cell under every offset it comes in with."""
+    from sph.solver.box import WORK, neighbour_table
 
-    from sph.solver.box import SPAN
-
-    occupancy = np.diff(solver.work[12]).astype(float).reshape(tuple(solver.ncell))
-    around = np.zeros_like(occupancy)
-    for shift in itertools.product(range(-SPAN, SPAN + 1), repeat=occupancy.ndim):
-        around += np.roll(occupancy, shift, axis=tuple(range(occupancy.ndim)))
-    return float(np.sum(occupancy * around))
+    occupancy = np.diff(solver.work[WORK.index("start")]).astype(float)
+    around, _ = neighbour_table(solver.ncell, solver.lengths)
+    own = np.arange(len(occupancy))[:, None]
+    tests = np.where(around > own, occupancy[:, None] * occupancy[around],
+                     np.where(around == own, occupancy[:, None] * (occupancy[:, None] - 1) / 2, 0.0))
+    return float(np.sum(tests))
 
 
 def box_run(nk, dim: int, n: int, alpha: float, threads: int, steps: int, repeats: int) -> dict:
@@ -290,8 +289,8 @@ def box_run(nk, dim: int, n: int, alpha: float, threads: int, steps: int, repeat
             "cpu_us_per_particle_step": statistics.median(cpus) * 1e6 / (n * evaluations),
             "cpu_over_run": statistics.median(cpus) / run_s,
             "binning_share": binning / (one + rebuild),
-            "distance_tests_per_pair": _candidates(solver) / (2 * pairs / evaluations),
-            "list_entries_per_pair": float(np.sum(work["listed"])) / (2 * pairs / evaluations),
+            "distance_tests_per_pair": _candidates(solver) / (pairs / evaluations),
+            "list_entries_per_pair": float(np.sum(work["listed"])) / (pairs / evaluations),
             "builds": statistics.median(builds), "rebuild_s": rebuild,
             "search_share_rebuilt": rebuild / (one + rebuild),
             "search_share": rebuild * per_evaluation / (one + rebuild * per_evaluation),
