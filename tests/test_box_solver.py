@@ -134,3 +134,25 @@ def test_overflowing_neighbour_lists_give_the_same_bits(dim, n1, slots):
     (a, ra), (b, rb) = out
     assert ra == rb
     assert all(np.array_equal(getattr(a, name), getattr(b, name)) for name in ("rho", "a", "de"))
+
+
+@pytest.mark.parametrize("dim,n1", [(2, 10), (3, 6)])
+def test_lists_built_again_follow_the_reference(dim, n1):
+    """Particles fast enough that the neighbour lists are built again several times in the run (and cross the
+    box): the trajectory, the pair counts and the closest pairs are the all-pairs reference's to round-off, and
+    lists built at every step (skin 0) give the same pairs."""
+    nk = numeric(catalogue.get("b-spline"), dim)
+    p = _state(dim, n1, jitter=0.1)
+    p.v[:] = 0.6 * np.random.default_rng(3).standard_normal(p.v.shape)
+    x0 = p.x.copy()
+    out = {}
+    for name, backend, skin in (("lists", "numba", 0.1), ("every step", "numba", 0.0), ("reference", "reference", 0.1)):
+        q = _copy(p)
+        solver = make(backend, nk, q.lengths, 1.3, 2.6, 1.4, len(q.x), skin=skin)
+        outcome, record = solver.advance(q, 0.02, 24, x0, np.zeros((0, len(q.x), dim)))
+        out[name] = (q, outcome, record, getattr(solver, "builds", None))
+    (a, oa, ra, builds), (c, oc, rc, every), (b, ob, rb, _) = out["lists"], out["every step"], out["reference"]
+    assert 3 <= builds < 25 and every == 25  # the first evaluation and the 24 steps
+    assert oa.steps == ob.steps == 24 and oa.failure is None and oa.pairs == ob.pairs == oc.pairs
+    assert np.max(np.abs(a.x - b.x)) < 1e-11 and np.max(np.abs(c.x - b.x)) < 1e-11
+    assert np.max(np.abs(ra[:, -1] - rb[:, -1])) < 1e-11

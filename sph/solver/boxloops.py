@@ -19,21 +19,26 @@ W_ij = sigma_D w(q)/h^D, q = r_ij/h, and grad_i W_ij = sigma_D w'(q)/h^(D+1) x_i
 * the kick-drift-kick leapfrog of :mod:`sph.solver.integrate` (forces at the predicted v, e), positions wrapped
   back into the box after every drift.
 
-Neighbours: a cell list. The box [0, L_1) x ... is cut into n_a = floor(SPAN L_a / (c h)) >= 1 cells per axis
-(side >= c h / SPAN, SPAN = 1: :data:`sph.solver.box.SPAN` says why); the particles are ordered by cell (a
-counting sort, O(N), every evaluation) and copied in that order into contiguous work arrays (components
-first), so a cell's particles are adjacent in memory. Every particle gathers over the (2 SPAN + 1)^D cells
-around its own, each with the periodic image offset that brings it next to the particle's cell, so
-x_ij = x_i - offset - x_j needs no test per pair (the minimum image, cell by cell). On an axis with fewer
-than 2 SPAN + 1 cells the same cell comes in under several offsets, each a different image; the box must be
-wider than 2 c h on every axis (checked by the caller), so at most one image of a particle is within reach.
-The density pass lists each particle's neighbours as it finds them (``near[s]``: the neighbour's index in cell
-order and its image, :func:`_listed`), so the force pass goes over the pairs within reach only, with no second
-search (a particle with more neighbours than the list holds, :func:`sph.solver.box.neighbour_slots`, is
-searched again, :func:`_force_searched`: the same sums). Each pair is evaluated from both sides (a gather):
-every particle writes only its own sums, in the same order whatever the thread count (the cells are shared
-out whole, the force pass particle by particle), so one or two threads give bit-identical results; ``pairs``
-counts each unordered pair with r < c h once.
+Neighbours: Verlet lists built from a cell list. At a build the box [0, L_1) x ... is cut into
+n_a = floor(SPAN L_a / (c h + skin)) >= 1 cells per axis (side >= (c h + skin) / SPAN, SPAN = 1:
+:data:`sph.solver.box.SPAN` says why); the particles are ordered by cell (a counting sort, O(N)) and copied in
+that order into contiguous work arrays (components first), so a cell's particles are adjacent in memory. Every
+particle searches the (2 SPAN + 1)^D cells around its own, each with the periodic image offset that brings it
+next to the particle's cell (x_ij = x_i - offset - x_j: the minimum image, cell by cell, no test per pair), for
+the partners j after it in cell order within c h + skin: each pair once, with its image, nearest first
+(:func:`build_lists`). On an axis with fewer than 2 SPAN + 1 cells the same cell comes in under several offsets,
+each a different image; the box must be wider than 2 c h on every axis (checked by the caller), so at most one
+image of a particle is within reach. Between builds the state is copied into the build's cell order at every
+evaluation (:func:`follow`: each position as the image nearest its position at the build, so the listed images
+stay right), and the lists are built again once a particle has moved :data:`KEEP` skins since the last build.
+The density and force passes go over the lists only (the pairs within c h of them): each pair is evaluated
+once and summed into both particles, in a fixed order: the cell order is cut into blocks of whole rows of cells
+(:func:`_blocks`, fixed by the cells alone), a block sums its particles' own pairs and their partners inside the
+block directly and the partners beyond it (the next block's first row, and across the box for block 0) into a
+halo row, and the halos are added after the pass in block order; the blocks are shared out over the threads,
+so one or two threads give bit-identical results. A particle whose list did not fit has it searched again
+(:func:`_listed_again`: the same entries in the same order). ``pairs`` counts each unordered pair with
+r < c h once.
 """
 
 from __future__ import annotations
