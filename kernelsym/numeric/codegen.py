@@ -515,11 +515,12 @@ def _generator_digest() -> str:
     import kernelsym.analysis.exact
     import kernelsym.analysis.integrals
     import kernelsym.analysis.normalise
+    import kernelsym.analysis.trig
     import kernelsym.kernel
 
     digest = hashlib.sha256(sp.__version__.encode())
     for module in (sys.modules[__name__], kernelsym.kernel, kernelsym.analysis.normalise,
-                   kernelsym.analysis.integrals, kernelsym.analysis.exact):
+                   kernelsym.analysis.integrals, kernelsym.analysis.trig, kernelsym.analysis.exact):
         digest.update(Path(module.__file__).read_bytes())
     return digest.hexdigest()
 
