@@ -263,7 +263,8 @@ def kernel_task(job: tuple) -> tuple:
         entry = _compute(job)
         store(job, entry)
     errors = entry["errors"]
-    costs = _try(errors, "cost", _cost, kernel) if cost else None
+    unusable = any(e["test"].startswith("every test") for e in errors)
+    costs = _try(errors, "cost", _cost, kernel) if cost and not unusable else None
     return entry, costs, time.perf_counter() - t0
 
 
@@ -273,6 +274,11 @@ def _compute(job: tuple) -> dict:
 
     kernel, level, simulate, cost, gresho = job
     errors: list = []
+    from sph.studies.pairingonset import _numeric
+
+    if _try(errors, "every test (the kernel in 3D)", _numeric, kernel) is None:  # one line, not one per test
+        return {"id": kernel.id, "name": kernel.name, "source": "user" if is_user(kernel) else "catalogue",
+                "fourier3": None, "relation": {}, "runs": [], "simulation": {}, "gresho": None, "errors": errors}
     entry = {"id": kernel.id, "name": kernel.name, "source": "user" if is_user(kernel) else "catalogue",
              "fourier3": _try(errors, "fourier", _fourier, kernel), "relation": {}, "runs": [], "simulation": {}}
     cache: dict = {}
