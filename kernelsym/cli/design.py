@@ -142,7 +142,7 @@ def _dynamics_lines(data: dict) -> list[str]:
                                    "differs by > 2 spreads"])]
     s = dyn["search"]
     lines += ["", f"{data['evaluations']} evaluations ({dyn['simulations']} simulations, "
-                  f"{dyn['seconds_per_simulation']:.3g} s each on average); {s['agreed']} of {s['starts']} local "
+                  f"median {dyn['seconds_per_simulation']:.3g} s each); {s['agreed']} of {s['starts']} local "
                   f"searches agreed; search wall time {s['wall_s']:.1f} s on {dyn['workers']} worker(s)"]
     return lines
 
@@ -155,10 +155,7 @@ def run(args) -> int:
     from kernelsym.design.result import kernel_file, to_json
     from kernelsym.design.run import DESIGN_SECONDS
 
-    try:
-        simulated = bool(parse(args.objective).simulations)
-    except KernelError:
-        simulated = False
+    simulated = bool(parse(args.objective).simulations)  # a bad expression: its one error line, here
     if not simulated:
         given = [f for f, v in (("--dim", args.dim), ("--neighbours", args.neighbours),
                                 ("--particles", args.particles), ("--t-end", args.t_end), ("--budget", args.budget),

@@ -21,9 +21,10 @@ what differs is the search, because one evaluation is a simulation (a second or 
   the run evaluated, the catalogue members included. A budget of evaluations (``budget``) and of time
   (``seconds``) stops the search between batches; progress lines say where it is.
 
-The designed kernel is then written exactly (12 digits, normalised exactly) and evaluated again through the
-solver's ordinary path (its own generated code, normalised exactly in D), with the compared kernels, at the
-same settings and seeds: that is the ``objective`` and ``compare`` reported.
+The designed kernel is then written exactly (12 digits, normalised exactly) and evaluated again at those
+written values (the family path: the same kernel as the file's, tested against the ordinary path to 1e-10),
+with the compared kernels through the solver's ordinary path (their own generated code, normalised exactly in
+D), at the same settings and seeds: that is the ``objective`` and ``compare`` reported.
 """
 
 from __future__ import annotations
@@ -46,7 +47,8 @@ XATOL = 1e-3
 """A local search has converged when its simplex spans less than this fraction of the bounds (whatever the spread
 of its values: with common random numbers they differ by the kernels only)."""
 AGREE = 0.02
-"""Local searches that end within this fraction of the bounds of the optimum agree."""
+"""Local searches whose best point (converged, or when the budget stopped them) lies within this fraction of
+the bounds of the optimum agree."""
 DEFAULT_BUDGET = 40
 SIM_SECONDS = 6 * 3600.0
 """The hard wall-clock limit of a simulation design (``--time-limit``; ``--time`` is the search's soft one)."""
@@ -237,16 +239,22 @@ def noisy_search(lo, hi, feasible, evaluate, budget: int, seconds: float | None,
 
         u0 = (x0 - lo) / width
 
+        best = [x0, seen.get(tuple(np.round(x0, 15)), math.inf)]  # this start's best so far (a stopped search)
+
         def f(u):
             x = lo + np.clip(u, 0.0, 1.0) * width
             if not feasible(x):
                 return math.inf
             key = tuple(np.round(x, 15))
             if key in seen:
-                return seen[key]
-            if left() <= 0 or (deadline is not None and time.perf_counter() > deadline):
+                value = seen[key]
+            elif left() <= 0 or (deadline is not None and time.perf_counter() > deadline):
                 raise _Stop
-            return batcher.request(k, x)
+            else:
+                value = batcher.request(k, x)
+            if value < best[1]:
+                best[:] = [x, value]
+            return value
 
         simplex = [u0] + [np.clip(u0 + step * np.where(u0[i] + step <= 1.0, 1.0, -1.0) * np.eye(lo.size)[i], 0, 1)
                           for i in range(lo.size)]
@@ -255,9 +263,9 @@ def noisy_search(lo, hi, feasible, evaluate, budget: int, seconds: float | None,
                            options={"initial_simplex": np.array(simplex), "xatol": XATOL, "fatol": math.inf,
                                     "maxfev": 10 * budget})
             results[k] = (lo + np.clip(res.x, 0, 1) * width, float(res.fun), "converged" if res.success else
-                          "stopped")
+                          res.message)
         except _Stop:
-            results[k] = (None, math.inf, "budget")
+            results[k] = (best[0], best[1], "stopped by the budget or the time")
         finally:
             batcher.leave()
 
@@ -269,10 +277,9 @@ def noisy_search(lo, hi, feasible, evaluate, budget: int, seconds: float | None,
         for t in threads:
             t.join()
     else:
-        results = [(None, math.inf, "budget")] * len(starts)
+        results = [(x0, math.inf, "not started: the budget or the time was spent by the scan") for x0 in starts]
     xb, fb, parts = done.best()
-    ends = [r for r in results if r[0] is not None]
-    agreed = sum(1 for x, _, _ in ends if np.max(np.abs((x - xb) / width)) <= AGREE)
+    agreed = sum(1 for x, _, _ in results if np.max(np.abs((x - xb) / width)) <= AGREE)
     return {"x": xb, "value": fb, "parts": parts, "done": done, "scan": described, "scan_points": len(scan),
             "members_evaluated": len(extra), "starts": len(starts), "agreed": agreed,
             "local": [r[2] for r in results], "wall_s": time.perf_counter() - started}
@@ -323,5 +330,15 @@ def members(code, lo, hi, names) -> dict:
         best = min(starts, key=lambda x: float(np.sum(residual(x) ** 2)))
         fit = least_squares(residual, best, bounds=(lo, hi), xtol=1e-15, ftol=1e-15, gtol=1e-15)
         if np.max(np.abs(residual(fit.x))) < 1e-9 * scale:
-            found[kid] = [float(v) for v in fit.x]
+            tol = max(float(np.max(np.abs(residual(fit.x)))), 1e-12 * scale)
+            found[kid] = _snapped(fit.x, lambda x, r=residual, t=tol: np.max(np.abs(r(x))) <= t)
     return found
+
+
+def _snapped(x, fits) -> list[float]:
+    """The fitted values rounded to the fewest decimals (0 to 12) that still fit (a = 1, not 0.9999999999)."""
+    for digits in range(13):
+        y = np.round(x, digits)
+        if fits(y):
+            return [float(v) for v in y]
+    return [float(v) for v in x]

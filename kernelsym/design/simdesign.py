@@ -126,7 +126,7 @@ def design_dynamics(text, support, params, bounds, require, objective_text, name
     with ExitStack() as stack:
         runs = {n: stack.enter_context(p.executor(settings.workers, settings.scheduler)) for n, (p, _) in
                 plugins.items()}
-        sim_count = {"n": 0, "seconds": 0.0, "unstable": 0}
+        sim_count = {"n": 0, "seconds": 0.0, "unstable": 0, "each": []}
 
         def simulate(what_list, xs, seed_list):
             """{(i, name, seed): result} for every (what, x) of the lists, objective and seed."""
@@ -139,6 +139,7 @@ def design_dynamics(text, support, params, bounds, require, objective_text, name
                     out[key] = r
                     sim_count["n"] += 1
                     sim_count["seconds"] += r.get("seconds", 0.0)
+                    sim_count["each"].append(r.get("seconds", 0.0))
                     sim_count["unstable"] += r["status"] != "ok"
             return out
 
@@ -174,8 +175,11 @@ def design_dynamics(text, support, params, bounds, require, objective_text, name
         compare = _compared(settings.compare, found)
         spread_seeds = tuple(range(1, settings.spread_seeds + 1))
         kernels = {"__optimum__": done.kernel, **compare}
+        # the optimum through the family path at the written (exact, 12-digit) values: the same kernel as the
+        # kernel file's (tested to 1e-10 against the ordinary path), without a compile of its own box loops
+        written = np.array([float(done.values[v]) for v in branch.free])
         with stage(f"evaluating the optimum and {len(compare)} compared kernels at {len(spread_seeds)} seeds"):
-            sims = simulate(list(kernels.values()), [None] * len(kernels), spread_seeds)
+            sims = simulate([spec, *compare.values()], [written, *[None] * len(compare)], spread_seeds)
     table = {}
     for i, (kid, kernel) in enumerate(kernels.items()):
         lat = _lattice(kernel, g) if objective.lattice else {}
@@ -228,7 +232,9 @@ def _dynamics(found, optimum, table, plugins, settings, seeds, spread_seeds, sim
                    "members_evaluated": found["members_evaluated"], "starts": found["starts"],
                    "agreed": found["agreed"], "local": found["local"], "wall_s": found["wall_s"]},
         "simulations": sims["n"], "simulation_seconds": sims["seconds"], "unstable": sims["unstable"],
-        "seconds_per_simulation": sims["seconds"] / sims["n"] if sims["n"] else None,
+        "seconds_per_simulation": float(np.median(sims["each"])) if sims["each"] else None,
+        "seconds_per_simulation_note": "the median (the first run of a kernel in a process also compiles or loads "
+                                       "its box loops and relaxes the start glass)",
         "history": history,
         "objective_name": objective.text,
     }
