@@ -193,7 +193,8 @@ def test_generated_source_is_deterministic_and_says_where_the_taylor_branch_is()
 def _zero(expr) -> bool:
     """expr == 0 exactly for a sum of sin, cos (of multiples of q), Si, Ci and powers of q: in exponentials, expanded
     (``simplify`` cannot show sin^5 x = (10 sin x - 5 sin 3x + sin 5x)/16)."""
-    return sp.expand(sp.expand(expr).rewrite(sp.exp)) == 0
+    expanded = sp.expand(sp.expand(expr).rewrite(sp.exp))
+    return expanded == 0 or sp.cancel(expanded) == 0  # cancel: denominators equal up to their sign
 
 
 @pytest.mark.parametrize("kernel_id", ROWS)

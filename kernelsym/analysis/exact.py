@@ -65,7 +65,10 @@ def tidy(value: sp.Expr) -> sp.Expr:
     value = sp.expand_log(value, force=True)
     if sp.count_ops(value) >= 400:
         return value
-    opaque = {atom: sp.Dummy() for atom in value.atoms(sp.Function) if not isinstance(atom, sp.log)}
+    # in a fixed order (atoms() is a set, hash-ordered): the Dummies' order decides factor's sign and arrangement,
+    # so the same value prints the same in every process (Si(pi), Si(3 pi) of the sinc kernels)
+    atoms = sorted((a for a in value.atoms(sp.Function) if not isinstance(a, sp.log)), key=sp.default_sort_key)
+    opaque = {atom: sp.Dummy() for atom in atoms}
     try:
         with time_limit(SYMPY_SECONDS):
             factored = sp.factor(value.xreplace(opaque))
