@@ -1063,9 +1063,32 @@ def zones(kernel, alphas, dim: int, lattice=None, gamma: float = 1.4, decide: st
     zones refine in lockstep, each step's wave vectors of all zones evaluated in one batch (:class:`_Objective`),
     so the Python and numpy overhead of a step (about 1 ms, most of a 1D zone's time) is paid once for all
     alphas. ``progress(text)``, if given, is called per alpha while scanning and per refinement round.
+    The alphas go in consecutive groups of at most _LOCKSTEP_POINTS lattice points (estimated as
+    V_D (R alpha)^D each), which bounds the memory (a 3D Gaussian has 29 000 points at alpha = 3).
     """
+    from kernelsym.numeric.lattices import BALL_VOLUME
+
     lat = _lattice(lattice, dim)
     nk = _numeric_for(kernel, dim)
+    alphas = list(alphas)
+    out, group, points = [], [], 0.0
+    for i, alpha in enumerate(alphas):
+        ok = isinstance(alpha, (int, float)) and math.isfinite(alpha) and alpha > 0
+        size = BALL_VOLUME[dim] * min(_q_cut(nk) * alpha, 1e6) ** dim if ok and dim in BALL_VOLUME else 0.0
+        if group and points + size > _LOCKSTEP_POINTS:
+            out += _zones_together(nk, lat, group, dim, gamma, decide, progress, i - len(group), len(alphas))
+            group, points = [], 0.0
+        group.append(alpha)
+        points += size
+    return out + _zones_together(nk, lat, group, dim, gamma, decide, progress, len(alphas) - len(group),
+                                 len(alphas))
+
+
+_LOCKSTEP_POINTS = 60000
+
+
+def _zones_together(nk, lat, alphas, dim, gamma, decide, progress, first: int, total: int) -> list:
+    """:func:`zones` for one group of alphas (the ``first``-th of ``total`` onwards, for the progress lines)."""
     keys = [b for b in BRANCHES if dim > 1 or b == "longitudinal"] + ["growth"]
     wanted = {None: keys, "stable": BRANCHES, "pairs": ("longitudinal",)}[decide]
     out: list = [None] * len(alphas)
@@ -1074,7 +1097,7 @@ def zones(kernel, alphas, dim: int, lattice=None, gamma: float = 1.4, decide: st
     b_max = float(np.linalg.norm(lat.reciprocal(), axis=1).max())
     for i, alpha in enumerate(alphas):
         if progress is not None:
-            progress(f"alpha = {alpha:g} ({i + 1}/{len(alphas)})")
+            progress(f"alpha = {alpha:g} ({first + i + 1}/{total})")
         try:
             t = _terms(nk.dw_array, nk.d2w_array, nk.support, alpha, dim, gamma, nk.w_array, nk.knots,
                        _q_cut(nk), lat.points)
