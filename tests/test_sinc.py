@@ -146,6 +146,10 @@ def test_an_undecided_limit_is_unknown_not_a_jump(monkeypatch):
     assert (edge.jump_order, edge.unknown_order) == (5, None)
     assert smoothness.continuity_class((origin, edge)) == 2 and not smoothness.continuity_exact((origin, edge))
     assert smoothness.continuity_exact((edge,)) and smoothness.continuity_class((edge,)) == 4
+    data = to_json(analyse(kernel))  # the analysis (and its JSON) say so too
+    assert data["continuity_class"] == 2 and data["continuity_exact"] is False
+    assert [(c["kind"], c["jump_order"], c["unknown_order"]) for c in data["continuity"]] == [
+        ("origin", None, 3), ("edge", 5, None)]
 
 
 def _exact_column(kernel, dim, order):
