@@ -150,7 +150,11 @@ class Kernel:
                     value = sp.limit(self.pieces[0].expr, q, 0, "+")
             except (OutOfTime, NotImplementedError, ValueError):
                 value = sp.nan
-        if not (value.is_finite and value.is_extended_real):
+        finite = value.is_finite and value.is_extended_real
+        if finite is None and value.is_number:  # e.g. a normalisation in Si(pi): SymPy cannot decide, digits can
+            digits = sp.N(value, 30)
+            finite = bool(digits.is_finite and digits.is_extended_real)
+        if not finite:
             raise KernelError(f"kernel {self.id!r} is not defined at q = 0 (w(0) = {value}): "
                               "it must be finite and real")
 

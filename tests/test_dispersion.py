@@ -250,10 +250,10 @@ def test_unstable_intervals():
 
 def test_pairing_somewhere_iff_a_negative_fourier_mode():
     """1D, alpha = 0.8 ... 3 (step 0.05): a catalogue kernel pairs at some alpha exactly when its Fourier
-    transform is somewhere negative (Dehnen & Aly 2012), for all 18 (docs/stability.md)."""
+    transform is somewhere negative (Dehnen & Aly 2012), for all 21 (docs/stability.md)."""
     from kernelsym.analysis.fourier import fourier_sign
 
-    alphas = [round(0.8 + 0.05 * i, 12) for i in range(45)]
+    alphas = [round(0.8 + 0.05 * i, 12) for i in range(55)]
     for kernel in catalogue.CATALOGUE:
         nk = numeric(kernel, 1)
         pairs = any(not dispersion(nk, a).stable for a in alphas)

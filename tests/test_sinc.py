@@ -244,3 +244,16 @@ def test_exports_refuse_with_their_reason():
     for fmt, reason in (("phantom", "Ci("), ("c", "Si("), ("python", "Si("), ("swift", "not a polynomial")):
         with pytest.raises(KernelError, match=reason.replace("(", r"\(")):
             export(kernel, fmt)
+
+
+def test_a_user_kernel_normalised_in_si_is_analysed_and_exported():
+    """(sin q/q)^4 --normalise: sigma_1 is a constant in Si; the kernel is accepted (its w(0) is decided in
+    digits), analysed (the numeric checks read the constant as a Float) and exported to PySPH (no 0/0 at q = 0)."""
+    from kernelsym.analysis.normalise import normalised
+    from kernelsym.export.pysph import render
+
+    k = normalised(Kernel.from_expression("(sin(q)/q)**4", 3), 1)
+    assert k.w.has(sp.Si)
+    assert abs(float(sigma(k, 1)) - 1.0) < 1e-12
+    assert analyse(k).w0 is not None
+    assert "def get_deltap" in render(k, ["test"])

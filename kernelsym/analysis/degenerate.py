@@ -32,7 +32,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from kernelsym.analysis.exact import OutOfTime, time_limit, value_at
+from kernelsym.analysis.exact import OutOfTime, float_constants, time_limit, value_at
 from kernelsym.kernel import Kernel
 from kernelsym.symbols import q
 
@@ -134,7 +134,7 @@ def _double(expr: sp.Expr, lo: float, hi: float) -> str | None:
     ``"numpy"`` would run ``from numpy import *`` once per process, which imports every lazily loaded
     numpy submodule, f2py and testing included: 245 modules, 0.1 s, for the same functions.)
     """
-    f = sp.lambdify(q, expr, modules=[np])
+    f = sp.lambdify(q, float_constants(expr), modules=[np])
     end = lo + 64.0 if math.isinf(hi) else hi
     qs = lo + (end - lo) * (np.arange(SAMPLES) + 0.5731) / SAMPLES  # off the rationals: 0/0 points stay unsampled
     values = _floats(f, qs)
@@ -156,7 +156,7 @@ def _double(expr: sp.Expr, lo: float, hi: float) -> str | None:
 
 def _envelope(expr: sp.Expr, lo: float) -> tuple[list[float], list[bool]]:
     """max |w| and whether w changes sign, per octave q in [lo + 2^k, lo + 2^(k+1)), k = 4..40."""
-    f = sp.lambdify(q, expr, modules=[np])
+    f = sp.lambdify(q, float_constants(expr), modules=[np])
     g = sp.lambdify(q, expr, modules="mpmath")
     envelope, flips = [], []
     for k in range(4, 41):

@@ -35,6 +35,12 @@ def is_finite_number(value) -> bool:
     return bool(value.is_number) and not value.has(sp.Integral, *NOT_FINITE) and value.is_real is not False
 
 
+def float_constants(expr: sp.Expr) -> sp.Expr:
+    """``expr`` with every constant in Si/Ci (an exact sinc normalisation) as a 30-digit Float: NumPy has no Si."""
+    return expr.replace(lambda e: e.is_number and e.has(sp.Si, sp.Ci) and not e.is_Float,
+                        lambda e: sp.Float(sp.N(e, 30), 30))
+
+
 def is_zero(value) -> bool:
     """Decide ``value == 0``: structurally, by SymPy's ``is_zero``, else at 50 digits (below 1e-45).
 

@@ -28,6 +28,7 @@ from functools import cache
 import numpy as np
 import sympy as sp
 
+from kernelsym.analysis.exact import float_constants
 from kernelsym.errors import KernelError
 from kernelsym.kernel import Kernel
 from kernelsym.symbols import q
@@ -97,7 +98,7 @@ def _pieces(kernel: Kernel) -> tuple[tuple[float, float, object], ...]:
     """(lo, hi, numpy w) per piece; an infinite piece ends where w has decayed."""
     out = []
     for piece in kernel.pieces:
-        f = sp.lambdify(q, piece.expr, modules="numpy")
+        f = sp.lambdify(q, float_constants(piece.expr), modules="numpy")
         lo = float(piece.lo)
         out.append((lo, _truncation(f, lo) if piece.hi == sp.oo else float(piece.hi), f))
     return tuple(out)

@@ -97,7 +97,10 @@ def _sign_changes(expr: sp.Expr, lo: float, hi: float) -> list[float]:
     out = []
     with mpmath.workdps(30):
         for a, b in zip(xs[:-1], xs[1:], strict=True):
-            fa, fb = f(mpmath.mpf(a)), f(mpmath.mpf(b))
+            try:
+                fa, fb = f(mpmath.mpf(a)), f(mpmath.mpf(b))
+            except ZeroDivisionError:  # a 0/0 end point (sin(x)/x at q = 0): no sign change is read there
+                continue
             if fa < 0 < fb:
                 out.append(float(mpmath.findroot(f, (mpmath.mpf(a), mpmath.mpf(b)), solver="anderson")))
     return out
