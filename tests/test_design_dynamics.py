@@ -105,6 +105,7 @@ def test_designed_kernel_exports(worked, tmp_path, capsys):
     (["--objective", "l1", "--neighbours", "32"], "--neighbours is for a simulation objective"),
     (["--objective", "gresho", "--neighbours", "32", "--particles", "250"], "square"),
     (["--objective", "gresho", "--neighbours", "32", "--spread-seeds", "0"], "--spread-seeds"),
+    (["--objective", "gresho", "--neighbours", "32", "--require", "dispersion-stable=1:1.2"], "zone-wide"),
 ])
 def test_bad_input_is_one_error_line(argv, message, capsys):
     code = main(["design", "--family", FAMILY, "--support", "2", "--params", "a", "--bounds", "a=0:1", *argv])

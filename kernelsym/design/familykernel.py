@@ -65,20 +65,10 @@ def _symbols(spec: FamilySpec):
     return tuple(parameter(n) for n in spec.params)
 
 
-def _print(expr) -> str:
-    from kernelsym.numeric.codegen import _fold, _Printer
-
-    if expr == 0:
-        return "0.0"
-    try:
-        return _Printer().doprint(_fold(sp.sympify(expr)))
-    except Exception as exc:  # SymPy printers raise several types for functions outside math
-        raise KernelError(f"no numeric code for {expr}: {type(exc).__name__}") from None
-
-
 def generate_source(spec: FamilySpec) -> str:
     """The module's Python source (deterministic): w(p, q), dw(p, q), w_array(p, qs)."""
     from kernelsym.numeric.codegen import _lit
+    from kernelsym.numeric.familygen import _print  # the family's printer: 40-digit folding, exact literals
 
     params = _symbols(spec)
     local = {s: sp.Symbol(f"p_{i}", real=True) for i, s in enumerate(params)}

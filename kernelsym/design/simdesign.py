@@ -72,6 +72,11 @@ def design_dynamics(text, support, params, bounds, require, objective_text, name
     fam = family(text, support, params)
     box = run.parse_bounds(bounds, fam)
     reqs = parse_requirements(require)
+    if any(r.key == "dispersion-stable" for r in reqs):
+        raise KernelError("dispersion-stable with a simulation objective: the zone-wide relation in D is not part of "
+                          "the simulation search (the lattice design's is the 1D one); require "
+                          "fourier-nonnegative=D (the pairing guard) and check the result with 'kernelsym dispersion "
+                          "--file K.toml --dim D'")
     objective = parse(objective_text)
     plugins = _plugins(objective, settings)
     dim = next(iter(plugins.values()))[1]["dim"]

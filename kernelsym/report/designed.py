@@ -11,9 +11,10 @@ table and figure like any user kernel.
 A kernel designed against a simulation objective (``kernelsym design --objective gresho|glass``) also has a
 ``simulations`` entry (the neighbour number, particles, t_end, seeds it was designed at). For it :func:`data`
 runs both objectives again at those settings (:mod:`sph.studies.objectives`: the Gresho-Chan L1 of v_phi in
-2D, the glass E0 in the design's D; an objective the design did not use runs at its defaults with the same
-neighbour number) over the design's spread seeds, with Wendland C2 beside it at the same settings: the
-section's table (``"dynamics"`` in report.json). kernelsym.report is the one kernelsym module that runs sph.
+2D, the glass E0 in the design's D; an objective the design did not use runs with the same neighbour and
+particle number, or its default particle number where that does not fit) over the design's spread seeds,
+with Wendland C2 beside it at the same settings: the section's table (``"dynamics"`` in report.json).
+kernelsym.report is the one kernelsym module that runs sph.
 """
 
 from __future__ import annotations
@@ -51,12 +52,15 @@ def _runs(kernel, text: str) -> dict:
     known = [s for n, s in given.items() if n != "_seeds"]
     neighbours = known[0]["neighbours"] if known else None
     dim = int(known[0].get("dim", 2)) if known else 2
+    particles = int(known[0]["particles"]) if known and "particles" in known[0] else None
     out = {}
     for name, objective in OBJECTIVES.items():
         own = given.get(name, {})
         d = int(own.get("dim", dim if dim in objective.dims else objective.dims[0]))
-        s = objective.settings(d, own.get("neighbours", neighbours),
-                               None if "particles" not in own else int(own["particles"]), own.get("t_end"))
+        count = int(own["particles"]) if "particles" in own else particles
+        if name == "gresho" and count is not None and math.isqrt(count) ** 2 != count:
+            count = None  # gresho needs a square: its default
+        s = objective.settings(d, own.get("neighbours", neighbours), count if d == dim else None, own.get("t_end"))
         row = {"settings": s, "described": objective.describe(s)}
         for label, what in (("kernel", kernel), ("reference", REFERENCE)):
             values = [run_task((name, what, None, seed, s))["value"] for seed in seeds]
