@@ -241,8 +241,9 @@ def test_exports_refuse_with_their_reason():
     from kernelsym.export import export
 
     kernel = catalogue.get("sinc-3")
-    for fmt, reason in (("phantom", "Ci("), ("c", "Si("), ("python", "Si("), ("swift", "not a polynomial")):
-        with pytest.raises(KernelError, match=reason.replace("(", r"\(")):
+    for fmt, reason in (("phantom", "needs Ci,"), ("c", "needs Ci, Si,"), ("python", "needs Ci, Si,"),
+                        ("swift", "not a polynomial")):
+        with pytest.raises(KernelError, match=reason):
             export(kernel, fmt)
 
 

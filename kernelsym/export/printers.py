@@ -118,6 +118,17 @@ def _products(expr: sp.Expr) -> sp.Expr:
     return expr.func(*[_products(a) for a in expr.args], evaluate=False)
 
 
+def _unprintable(expr: sp.Expr, language: str) -> list[str]:
+    """The names of the functions in ``expr`` that ``language``'s printer cannot print."""
+    out = set()
+    for f in expr.atoms(sp.Function):
+        try:
+            _PRINTERS[language]()._print(f.func(sp.Symbol("x")))
+        except PrintMethodNotImplementedError:
+            out.add(type(f).__name__)
+    return sorted(out) or ["a function"]
+
+
 def code(expr: sp.Expr, language: str) -> str:
     """``expr`` (in q) as one expression in ``language`` ("fortran", "c" or "python"); constants folded first."""
     expr = fold(sp.sympify(expr))
@@ -127,8 +138,9 @@ def code(expr: sp.Expr, language: str) -> str:
     try:
         text = _PRINTERS[language]()._print(expr)
     except PrintMethodNotImplementedError:
-        raise KernelError(f"no {language} code for {expr}: it uses a function outside the language's maths") \
-            from None
+        raise KernelError(f"no {language} code for this kernel: it needs {', '.join(_unprintable(expr, language))}, "
+                          "which the language's maths lacks (an exact softening in Si/Ci, for instance): "
+                          "export a polynomial kernel here; --format pysph (no softening) takes this one") from None
     return re.sub(r"\(\(([A-Za-z0-9_.*]+)\)\)", r"(\1)", text)
 
 
