@@ -5,7 +5,9 @@
 # Our solver runs OURS_FACTOR times the steps (S1 and S2 times it): it is that much faster per step, and the
 # difference of two short runs would drown in the start-up's spread (imports, loading the numba cache).
 # KERNELSYM_REPO (default: this checkout) is the tree timed as "ours"; BASELINE_REPO (optional, e.g. an older commit
-# unpacked with `git archive <commit> | tar -x -C DIR`) is timed too, in the same alternation.
+# unpacked with `git archive <commit> | tar -x -C DIR`) is timed too, in the same alternation. OURS_SKIN (optional)
+# sets our neighbour lists' skin, a fraction of c h (0: built at every step, as PySPH searches at every step; by
+# default they are built once in this scene, which moves less than the skin allows; unset for an older tree).
 # The same 2D scene in both: a periodic N1 x N1 square lattice (d = 1) displaced 0.01 d at random, velocities
 # 0.01 at random, m = 1, e = 2.5, gamma = 1.4, M4 cubic spline at h = 1.3 d, summation density, the symmetric
 # momentum and energy equations without viscosity, leapfrog with one evaluation per step, fixed dt = 1e-3, serial.
@@ -22,6 +24,7 @@ DIR=$(mktemp -d /tmp/pysph_bench.XXXXXX)
 trap 'rm -rf "$DIR"' EXIT
 
 cat > "$DIR/ours2d.py" <<'PY'
+import os
 import sys
 import numpy as np
 from sph.studies.bench import _box_scene, _box_solver
@@ -30,7 +33,8 @@ N1, S = int(sys.argv[1]), int(sys.argv[2])
 nk = numeric_kernel("b-spline", 2)
 params, p = _box_scene(nk, 2, N1 * N1, 1.3)
 assert params["particles"] == N1 * N1, params["particles"]
-solver = _box_solver(nk, params, 1)
+skin = os.environ.get("OURS_SKIN")  # the neighbour lists' skin (fraction of c h); 0: built at every step, as PySPH
+solver = _box_solver(nk, params, 1) if skin is None else _box_solver(nk, params, 1, float(skin))
 solver.advance(p, 1e-3, S, p.x.copy(), np.zeros((0, len(p.x), 2)))
 PY
 

@@ -25,7 +25,7 @@ n_a = floor(SPAN L_a / (c h + skin)) >= 1 cells per axis (side >= (c h + skin) /
 that order into contiguous work arrays (components first), so a cell's particles are adjacent in memory. Every
 particle searches the (2 SPAN + 1)^D cells around its own, each with the periodic image offset that brings it
 next to the particle's cell (x_ij = x_i - offset - x_j: the minimum image, cell by cell, no test per pair), for
-the partners j after it in cell order within c h + skin: each pair once, with its image, nearest first
+the partners j after it in cell order within c h + skin: each pair once, with its image, nearest first (by shells)
 (:func:`build_lists`). On an axis with fewer than 2 SPAN + 1 cells the same cell comes in under several offsets,
 each a different image; the box must be wider than 2 c h on every axis (checked by the caller), so at most one
 image of a particle is within reach. Between builds the state is copied into the build's cell order at every
@@ -58,6 +58,8 @@ SPAN = 1
 IMAGES = 32
 """An entry of the neighbour list is j IMAGES + image (:func:`_listed`): the 3^D images fit below 32, and a
 bit shift and a mask decode it (an integer division per pair cost more than the search it saves)."""
+SHELLS = 8
+"""Shells of the neighbour lists' order by distance (:func:`_by_distance`)."""
 BLOCKS = 64
 """At most this many blocks of rows of cells in the pair passes (:func:`_blocks`), shared out over the threads."""
 STOPPED = 8
@@ -193,6 +195,7 @@ def build_lists(xs, start, ncell, lengths, radius, near, listed):
     particle by particle of the cell: the indices and offsets are worked out once per pair of cells.
     """
     radius2 = radius * radius
+    scale = SHELLS / radius2
     slots = near.shape[1]
     n0, n1, n2, L0, L1, L2, span2 = _grid(ncell, lengths)
     for c in prange(n0 * n1 * n2):
@@ -202,6 +205,7 @@ def build_lists(xs, start, ncell, lengths, radius, near, listed):
         i0, i1, i2 = _cell_index(c, ncell)
         for s in range(first, last):
             listed[s] = 0
+        shells = np.empty((last - first, slots), dtype=np.int8)
         for o0 in range(-SPAN, SPAN + 1):
             k0, m0 = _wrapped(i0 + o0, n0)
             for o1 in range(-SPAN, SPAN + 1):
@@ -226,36 +230,35 @@ def build_lists(xs, start, ncell, lengths, radius, near, listed):
                             if r2 < radius2:
                                 if count < slots:
                                     near[s, count] = j * IMAGES + image
+                                    shells[s - first, count] = min(int(r2 * scale), SHELLS - 1)
                                 count += 1
                         listed[s] = count
-        shifts = image_shifts(lengths)
+        scratch = np.empty(slots, dtype=np.int32)
+        tally = np.empty(SHELLS + 1, dtype=np.int64)
         for s in range(first, last):
             if listed[s] <= slots:
-                _by_distance(near[s], listed[s], s, xs, shifts)
+                _by_distance(near[s], listed[s], shells[s - first], scratch, tally)
 
 
 @njit(cache=True, error_model="numpy", boundscheck=False)
-def _by_distance(entries, count, s, xs, shifts):
-    """Sort entries[:count] of particle s by distance (insertion sort; ties in their order of finding): the
-    passes then meet the pairs nearest first, and the branches of the kernel's pieces and of the reach follow
-    a pattern the processor predicts (one change of piece per particle, not one every few pairs)."""
-    dist = np.empty(count)
+def _by_distance(entries, count, shell, scratch, tally):
+    """Order entries[:count] by their shell (``shell[k]``: r^2 in :data:`SHELLS` shells of equal width out to the
+    lists' reach, noted by the search) in a stable counting sort (O(count), the order of finding kept inside a
+    shell): the passes then meet the pairs nearest first, and the branches of the kernel's pieces and of the
+    reach follow a pattern the processor predicts (a change of piece or two per particle, not one every few
+    pairs; 10-20 % off the passes in 3D). ``scratch`` (>= count int32) and ``tally`` (SHELLS + 1 int64) are the
+    caller's buffers."""
+    for q in range(SHELLS + 1):
+        tally[q] = 0
     for k in range(count):
-        j, image = _listed(entries[k])
-        r2 = 0.0
-        for a in range(DIM):
-            d = (xs[a, s] - shifts[image, a]) - xs[a, j]
-            r2 += d * d
-        dist[k] = r2
-    for k in range(1, count):
-        key, entry = dist[k], entries[k]
-        i = k - 1
-        while i >= 0 and dist[i] > key:
-            dist[i + 1] = dist[i]
-            entries[i + 1] = entries[i]
-            i -= 1
-        dist[i + 1] = key
-        entries[i + 1] = entry
+        tally[shell[k] + 1] += 1
+        scratch[k] = entries[k]
+    for q in range(SHELLS):
+        tally[q + 1] += tally[q]
+    for k in range(count):
+        q = shell[k]
+        entries[tally[q]] = scratch[k]
+        tally[q] += 1
 
 
 @njit(cache=True, error_model="numpy", boundscheck=False)
@@ -489,6 +492,8 @@ def _listed_again(s, xref, start, ncell, lengths, radius, count):
             hi = mid
     i0, i1, i2 = _cell_index(lo, ncell)
     entries = np.empty(count, dtype=np.int32)
+    shell = np.empty(count, dtype=np.int8)
+    scale = SHELLS / radius2
     k = 0
     for o0 in range(-SPAN, SPAN + 1):
         k0, m0 = _wrapped(i0 + o0, n0)
@@ -507,8 +512,9 @@ def _listed_again(s, xref, start, ncell, lengths, radius, count):
                         r2 += d2 * d2
                     if r2 < radius2:
                         entries[k] = j * IMAGES + image
+                        shell[k] = min(int(r2 * scale), SHELLS - 1)
                         k += 1
-    _by_distance(entries, count, s, xref, image_shifts(lengths))
+    _by_distance(entries, count, shell, np.empty(count, dtype=np.int32), np.empty(SHELLS + 1, dtype=np.int64))
     return entries
 
 
