@@ -155,4 +155,4 @@ def test_lists_built_again_follow_the_reference(dim, n1):
     assert 3 <= builds < 25 and every == 25  # the first evaluation and the 24 steps
     assert oa.steps == ob.steps == 24 and oa.failure is None and oa.pairs == ob.pairs == oc.pairs
     assert np.max(np.abs(a.x - b.x)) < 1e-11 and np.max(np.abs(c.x - b.x)) < 1e-11
-    assert np.max(np.abs(ra[:, -1] - rb[:, -1])) < 1e-11
+    assert np.max(np.abs(ra[:, -1] - rb[:, -1])) < 1e-11 and np.max(np.abs(rc[:, -1] - rb[:, -1])) < 1e-11
