@@ -124,8 +124,9 @@ def _cost(kernel) -> list[dict]:
     from sph.studies.boxstudy import numeric_kernel, run_box_pairing
 
     nk = numeric_kernel(kernel, 3)
-    run_box_pairing(kernel, dim=3, lattice="sc", alpha=1.0, cells=(5, 5, 5), t_end=0.2)  # compiled before timing
     dt = 0.15 / math.sqrt(1.4)  # the pairing scene's step at p = rho = 1, gamma = 1.4
+    run_box_pairing(kernel, dim=3, lattice="sc", alpha=alpha_for_neighbours(nk.support, 3, COST_NEIGHBOURS[0]),
+                    cells=(COST_CELLS,) * 3, t_end=dt, threads=1)  # compiled before any timing (any support R)
 
     def timed(alpha, steps):
         t0 = time.thread_time()
