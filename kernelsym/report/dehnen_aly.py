@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 import time
+from functools import lru_cache
 
 from kernelsym.report.verdicts import NOT, PARTLY, REPRODUCED, UNCHECKABLE
 
@@ -184,8 +185,10 @@ _SOURCES = ("kernelsym.report.dehnen_aly", "sph.studies.pairingonset", "sph.stud
             "kernelsym.analysis.fourier", "sph.studies.gresho", "sph.scenes.gresho", "kernelsym.numeric.codegen")
 
 
+@lru_cache(maxsize=1)
 def _source_digest() -> str:
-    """A digest of the code the cached results depend on (these modules' source, numpy's and numba's versions)."""
+    """A digest of the code the cached results depend on (these modules' source, numpy's and numba's versions),
+    read once per process (a file edited while a report runs does not split its tasks between two keys)."""
     import hashlib
     import importlib
     from pathlib import Path
