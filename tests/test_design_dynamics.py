@@ -10,6 +10,8 @@ exact parameter values (a = 0: Wendland C2, a = 1: Wendland C4).
 
 import json
 import math
+from collections import Counter
+from contextlib import nullcontext
 
 import numpy as np
 import pytest
@@ -105,7 +107,6 @@ def test_designed_kernel_exports(worked, tmp_path, capsys):
     (["--objective", "l1", "--neighbours", "32"], "--neighbours is for a simulation objective"),
     (["--objective", "gresho", "--neighbours", "32", "--particles", "250"], "square"),
     (["--objective", "gresho", "--neighbours", "32", "--spread-seeds", "0"], "--spread-seeds"),
-    (["--objective", "gresho", "--neighbours", "32", "--require", "dispersion-stable=1:1.2"], "zone-wide"),
 ])
 def test_bad_input_is_one_error_line(argv, message, capsys):
     code = main(["design", "--family", FAMILY, "--support", "2", "--params", "a", "--bounds", "a=0:1", *argv])
@@ -155,3 +156,54 @@ def test_executor_on_a_local_dask_cluster_matches_in_process(spec):
                       dashboard_address=None) as cluster, GRESHO.executor(1, cluster.scheduler_address) as run:
         there = [r["value"] for r in run(tasks)]
     assert there == here and here[0] != here[1]
+
+
+def test_dispersion_stable_in_2d_is_the_zone_wide_pairing_guard(spec):
+    """With a simulation objective in D, dispersion-stable=A:B is the zone-wide relation on the lattices of D:
+    the family's candidate (1D-normalised code) gives the relation of the catalogue kernel's own 2D code (the
+    ratio does not depend on sigma), Wendland C2/C4 pair nowhere in [1, 1.5], the M4 spline pairs on square and
+    hex from alpha = 1.2429 and 1.3161 (docs/stability.md), and a design with the requirement checks it."""
+    from kernelsym import catalogue
+    from kernelsym.design import run
+    from kernelsym.design.constraints import parse_requirements
+    from kernelsym.design.solve import solve_equations
+    from kernelsym.design.stability import _Shape, check_pairing, pairing_guard
+    from kernelsym.numeric.codegen import numeric
+    from kernelsym.numeric.criteria import grid
+    from kernelsym.numeric.dispersion import zones
+
+    fam = family(FAMILY, "2", "a")
+    box = run.parse_bounds("a=0:1", fam)
+
+    [br] = solve_equations({}, fam.params, set(box))
+    problem, code, _, _ = run._problem(fam, br, box, (), lambda l1, l2: l1, grid(0.05), 0.0,
+                                       {"n": 0, "seconds": 0.0, "degenerate": Counter()}, lambda text: nullcontext())
+    pieces, _ = run._reduced(fam, br)
+    shape = _Shape(code, np.array([0.0]), 2.0, tuple(float(p.lo) for p in pieces[1:]), 2)
+    alphas = [1.0, 1.2, 1.4]
+    for lattice in ("square", "hex"):
+        mine = zones(shape, alphas, 2, lattice)
+        theirs = zones(numeric(catalogue.get("wendland-c2-3d"), 2), alphas, 2, lattice)
+        for a, b in zip(mine, theirs, strict=True):
+            assert a.min_ratio == pytest.approx(b.min_ratio, rel=1e-9, abs=1e-12)
+    guard = pairing_guard(code, pieces, fam.support, (1.0, 1.5), 2)
+    assert guard(np.array([0.0])) and guard(np.array([1.0]))
+    assert check_pairing(catalogue.get("wendland-c4-3d"), (1.0, 1.5), 2)["holds"]
+    spline = check_pairing(catalogue.get("b-spline"), (1.2, 1.35), 2)
+    assert not spline["holds"]
+    assert spline["lattices"]["square"]["pairs"][0] == 1.25 and spline["lattices"]["hex"]["pairs"][0] == 1.32
+    [req] = [r for r in parse_requirements(["dispersion-stable=1:1.2"]) if r.key == "dispersion-stable"]
+    assert req.dim is None  # 1D unless a simulation objective sets D
+
+
+def test_design_against_gresho_with_the_2d_dispersion_guard(tmp_path):
+    path = tmp_path / "d.json"
+    code = main(["design", "--family", FAMILY, "--support", "2", "--params", "a", "--bounds", "a=0:1",
+                 "--require", "dispersion-stable=1:1.2", "--objective", "gresho", "--dim", "2", "--neighbours", "32",
+                 "--particles", "256", "--t-end", "0.02", "--budget", "3", "--spread-seeds", "2",
+                 "--json", str(path), "--quiet"])
+    assert code == 0
+    data = json.loads(path.read_text())
+    [check] = [c for c in data["constraints"] if c["name"].startswith("dispersion-stable")]
+    assert check["name"] == "dispersion-stable=1:1.2 (2D)" and check["holds"]
+    assert set(check["lattices"]) == {"square", "hex"} and "whole zone" in check["check"]

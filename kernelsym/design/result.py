@@ -128,9 +128,9 @@ def _check(req, analysis, kernel) -> dict:
         return {"holds": bool(sign["nonnegative"]), "check": f"quadrature of the {req.dim}D transform (tol 1e-12)",
                 "min": sign["min"], "k_min": sign["k_min"], "k_max": sign["k_max"]}
     if req.key == "dispersion-stable":
-        from kernelsym.design.stability import check_dispersion
+        from kernelsym.design.stability import check_dispersion, check_pairing
 
-        return check_dispersion(kernel, req.alpha)
+        return check_pairing(kernel, req.alpha, req.dim) if req.dim in (2, 3) else check_dispersion(kernel, req.alpha)
     raise KernelError(f"no check for {req.name}")
 
 

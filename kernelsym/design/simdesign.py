@@ -8,6 +8,7 @@ compared kernels, through the simulations' ordinary kernel path at the same sett
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import Counter
 
@@ -66,20 +67,19 @@ def design_dynamics(text, support, params, bounds, require, objective_text, name
     from kernelsym.design.result import finish
     from kernelsym.design.search import SearchResult
     from kernelsym.design.solve import solve_equations
+    from kernelsym.design.stability import pairing_guard
     from kernelsym.numeric.criteria import grid
 
     settings.check()
     fam = family(text, support, params)
     box = run.parse_bounds(bounds, fam)
     reqs = parse_requirements(require)
-    if any(r.key == "dispersion-stable" for r in reqs):
-        raise KernelError("dispersion-stable with a simulation objective: the zone-wide relation in D is not part of "
-                          "the simulation search (the lattice design's is the 1D one); require "
-                          "fourier-nonnegative=D (the pairing guard) and check the result with 'kernelsym dispersion "
-                          "--file K.toml --dim D'")
     objective = parse(objective_text)
     plugins = _plugins(objective, settings)
     dim = next(iter(plugins.values()))[1]["dim"]
+    # dispersion-stable in D: the zone-wide relation on the lattices of D, not the 1D one (kernelsym.design.stability)
+    reqs = tuple(dataclasses.replace(r, name=f"{r.name} ({dim}D)", dim=dim) if r.key == "dispersion-stable" else r
+                 for r in reqs)
     if not math.isfinite(float(fam.support)):
         raise KernelError("a simulation objective needs a family with a finite support")
     g = grid(step)
@@ -102,7 +102,7 @@ def design_dynamics(text, support, params, bounds, require, objective_text, name
         if not points.shape[0]:
             raise KernelError(f"infeasible: {run._no_kernel(branch, counts, sum(counts.values()))}")
         run._check_normalisation(run._reduced(fam, branch)[1], branch.free, box, points)
-    inequalities = sorted((r for r in reqs if r.kind == "inequality"), key=lambda r: r.key == "dispersion-stable")
+    inequalities = [r for r in reqs if r.kind == "inequality" and r.key != "dispersion-stable"]
     counter = {"n": 0, "seconds": 0.0, "degenerate": Counter()}
     problem, code, _, compiled = run._problem(fam, branch, box, inequalities, lambda l1, l2: l1, g,
                                               MARGIN if inequalities else 0.0, counter, stage)
@@ -111,10 +111,14 @@ def design_dynamics(text, support, params, bounds, require, objective_text, name
     s_arr, alpha = np.ascontiguousarray(g.s), np.ascontiguousarray(g.alpha)
     reach = float(fam.support) * alpha
 
+    guards = [pairing_guard(code, pieces, fam.support, r.alpha, dim) for r in reqs if r.key == "dispersion-stable"]
+
     def feasible(x):
         if not math.isfinite(problem.objective(x)):
             return False
-        return all(float(np.min(c(x))) >= -1e-12 for c in problem.constraints.values())
+        if not all(float(np.min(c(x))) >= -1e-12 for c in problem.constraints.values()):
+            return False
+        return all(guard(x) for guard in guards)  # the costly zone-wide relation last
 
     with stage("finding the catalogue kernels the family contains"):
         found = members(code, problem.lo, problem.hi, problem.names)
