@@ -121,7 +121,7 @@ def summary_text(r: dict) -> str:
 
 def onset_text(r: dict) -> str:
     """The pairing-onset study as a table: per kernel and lattice the simulated onset and the relation's."""
-    lines = [r["title"], f"{'kernel':<20}{'lattice':<9}{'simulation: clumps from N':<28}relation: pairs from N"]
+    lines = [r["title"], f"{'kernel':<20}{'lattice':<9}{'simulation: clumps from N':<32} relation: pairs from N"]
     for o in r["onsets"]:
         s, rel = o["simulation"], o["relation"]
         if s["onset"] is None:
@@ -136,7 +136,7 @@ def onset_text(r: dict) -> str:
             pred = "never on the grid"
         else:
             pred = ("below " if rel["below_grid"] else "") + f"{rel['neighbours']:.1f} (alpha {rel['alpha']:.3f})"
-        lines.append(f"{o['kernel']:<20}{o['lattice']:<9}{sim:<28}{pred}")
+        lines.append(f"{o['kernel']:<20}{o['lattice']:<9}{sim:<32} {pred}")
     errors = [f"{row['kernel']} {row['lattice']} at {row['neighbours']:g}: {row['error']}" for row in r["rows"]
               if row.get("error")]
     lines.append(f"{len(r['rows'])} runs, {r['run_s']:.1f} s in the time loops")
