@@ -27,7 +27,7 @@ from kernelsym.errors import KernelError
 from kernelsym.parse import parse_expression
 from kernelsym.symbols import parameter, q
 
-__all__ = ["Design", "design", "parse_bounds", "parse_objective"]
+__all__ = ["Design", "lattice_design", "parse_bounds", "parse_objective"]
 
 MARGINS = (0.0, 1e-10, 1e-8, 1e-6, 1e-4)  # floors tried on sampled inequalities until the exact check passes
 DESIGN_SECONDS = 300.0
@@ -251,40 +251,6 @@ def _check_branch(branch: Branch, bounds: dict) -> str | None:
     return None
 
 
-def design(text: str, support, params, bounds: str | None = None, require=(), objective: str = "l1",
-           name: str | None = None, step: float = 0.01, seconds: float = DESIGN_SECONDS, dynamics=None) -> Design:
-    """Design the best kernel of the family ``text`` (module docstring of :mod:`kernelsym.design`).
-
-    The whole run (the exact equations, the compile, the search and the exact checks) has ``seconds`` of wall-clock
-    time (:class:`kernelsym.parse.timelimit.time_limit`, the main thread only); beyond it a KernelError says
-    what it was doing.
-    """
-    from kernelsym.parse.timelimit import OutOfTime, time_limit
-
-    if not (isinstance(seconds, (int, float)) and math.isfinite(seconds) and seconds > 0):
-        raise KernelError(f"the time limit must be a positive number of seconds, got {seconds!r}")
-    from kernelsym.design.objectives import parse
-
-    try:
-        simulated = bool(parse(objective).simulations)  # names a simulation: kernelsym.design.simdesign
-    except KernelError:
-        simulated = False  # the lattice design's parser says what is wrong
-    stage = _Stage()
-    try:
-        with time_limit(seconds), np.errstate(all="ignore"):  # degenerate values are found by their results
-            if simulated:
-                from kernelsym.design.dynamics import Settings
-                from kernelsym.design.simdesign import design_dynamics
-
-                return design_dynamics(text, support, params, bounds, require, objective, name, step,
-                                       dynamics or Settings(), stage)
-            return _design(text, support, params, bounds, require, objective, name, step, stage)
-    except OutOfTime:
-        raise KernelError(f"the design did not finish within its time limit of {seconds:g} s (it was "
-                          f"{stage.now}): give a coarser --step, narrower --bounds, fewer constraints or a simpler "
-                          "family, or a longer --time-limit") from None
-
-
 def _scan(box: dict, free) -> np.ndarray:
     """The search's scan points of the free parameters (one point, no coordinates, when none is free)."""
     if not free:
@@ -317,7 +283,8 @@ def _no_kernel(branch: Branch, counts: Counter, total: int) -> str:
             "real number")
 
 
-def _design(text, support, params, bounds, require, objective, name, step, stage: _Stage) -> Design:
+def lattice_design(text, support, params, bounds, require, objective, name, step, stage: _Stage) -> Design:
+    """The design for an objective in l1 and l2 (the paper's lattice): :func:`kernelsym.design.design`'s steps."""
     from kernelsym.numeric.criteria import grid
 
     fam = family(text, support, params)
