@@ -207,3 +207,20 @@ def test_design_against_gresho_with_the_2d_dispersion_guard(tmp_path):
     [check] = [c for c in data["constraints"] if c["name"].startswith("dispersion-stable")]
     assert check["name"] == "dispersion-stable=1:1.2 (2D)" and check["holds"]
     assert set(check["lattices"]) == {"square", "hex"} and "whole zone" in check["check"]
+
+
+def test_glass_objective_in_3d_with_a_time_limit_and_progress(tmp_path, capsys):
+    """--objective glass --dim 3 end to end, stopped by --time between batches: the run still ends with a designed
+    kernel, its E0 (finite, below the random start's ~1), the evaluations it made, and progress lines on stderr."""
+    path = tmp_path / "g.json"
+    code = main(["design", "--family", FAMILY, "--support", "2", "--params", "a", "--bounds", "a=0:1",
+                 "--require", "positive", "--objective", "glass", "--dim", "3", "--neighbours", "40",
+                 "--particles", "125", "--budget", "8", "--time", "1e-3", "--spread-seeds", "2",
+                 "--json", str(path)])
+    assert code == 0
+    data = json.loads(path.read_text())
+    assert data["dynamics"]["settings"]["glass"]["dim"] == 3
+    assert 1 <= data["evaluations"] < 8  # the time limit, not the budget, stopped the search
+    assert 0 < data["objective"] < 0.5 and math.isfinite(data["objective_spread"])
+    err = capsys.readouterr().err
+    assert "design: " in err  # the stages are named while they run
