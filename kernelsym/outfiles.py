@@ -32,6 +32,7 @@ import os
 import re
 import stat
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 from kernelsym.errors import KernelError
@@ -249,6 +250,34 @@ def make_folder(path: str | Path) -> Path:
     path = Path(path)
     path.mkdir(exist_ok=True)
     return path
+
+
+@contextmanager
+def whole_folder(path: str | Path):
+    """The folder to write ``path``'s files into, so that an interrupted command leaves no half-written folder.
+
+    A folder that exists is written in place (each file atomic, :func:`write_atomic`). A new one is staged under
+    a pid-stamped ``.partial-`` name beside it and renamed to ``path`` when the block ends; an exception (Ctrl-C
+    included) removes the stage, and one a killed process left is removed by the next call
+    (:func:`kernelsym.orphans.reclaim`)."""
+    import shutil
+
+    from kernelsym.orphans import reclaim, stamped
+
+    path = Path(path)
+    if path.is_dir():
+        yield path
+        return
+    reclaim(path.parent)
+    stage = path.parent / f"{stamped('.partial-')}{path.name}"
+    stage.mkdir()
+    try:
+        yield stage
+        os.rename(stage, path)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    _fsync_dir(path.parent)
 
 
 # -- generated files ------------------------------------------------------------------------------

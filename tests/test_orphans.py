@@ -152,3 +152,27 @@ def test_code_cache_reclaims_a_dead_writers_partial_files(tmp_path, monkeypatch)
     monkeypatch.setattr(generated, "_RECLAIMED", set())
     assert generated.cache_dir() == tmp_path
     assert not stale.exists() and mine.exists()
+
+
+def test_a_new_output_folder_appears_whole_or_not_at_all(tmp_path):
+    """kernelsym.outfiles.whole_folder: a new folder is staged and renamed at the end; an exception (a Ctrl-C)
+    inside the block removes the stage and leaves no folder; an existing folder is written in place; a stage a
+    killed process left (a dead pid) is removed by the next call."""
+    from kernelsym.outfiles import whole_folder
+
+    target = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        with whole_folder(target) as folder:
+            (folder / "a.json").write_text("{}")
+            raise KeyboardInterrupt
+    assert not target.exists() and list(tmp_path.iterdir()) == []
+    dead = tmp_path / ".partial-999999999-out"
+    dead.mkdir()
+    with whole_folder(target) as folder:
+        assert folder != target and folder.name.startswith(".partial-")
+        (folder / "a.json").write_text("{}")
+        assert not target.exists()
+    assert (target / "a.json").read_text() == "{}" and not dead.exists()
+    with whole_folder(target) as folder:
+        assert folder == target
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]

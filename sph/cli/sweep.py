@@ -60,12 +60,13 @@ def add_study_arguments(parser, name: str, default: str) -> None:
 
 def finish_study(args, data: dict, name: str, draw, human) -> int:
     """Write ``data`` (DIR/name.json and its chart ``draw(data, path)``), the JSON, then the readable form."""
-    from kernelsym.cli.common import EXIT_OK, dumps, emit_json, make_folder, write_atomic
+    from kernelsym.cli.common import EXIT_OK, dumps, emit_json, write_atomic
+    from kernelsym.outfiles import whole_folder
 
     if args.out:
-        out = make_folder(args.out)
-        write_atomic(out / f"{name}.json", dumps(data))
-        draw(data, out / f"{name}.png")
+        with whole_folder(args.out) as out:
+            write_atomic(out / f"{name}.json", dumps(data))
+            draw(data, out / f"{name}.png")
     emit_json(data, args.json)
     if args.json != "-":
         print(human(data))
@@ -133,15 +134,16 @@ def _region_lines(data: dict) -> list[str]:
 
 def write_outputs(data: dict, out: str) -> None:
     """sweep.json, sweep.csv and the two charts into ``out``."""
-    from kernelsym.cli.common import dumps, make_folder, write_atomic
+    from kernelsym.cli.common import dumps, write_atomic
+    from kernelsym.outfiles import whole_folder
     from sph import charts
     from sph.studies.sweep import to_csv
 
-    out = make_folder(out)
-    write_atomic(out / "sweep.json", dumps(data))
-    write_atomic(out / "sweep.csv", to_csv(data["runs"]))
-    charts.accuracy_cost(data, out / "accuracy-cost.png")
-    charts.convergence(data, out / "convergence.png")
+    with whole_folder(out) as folder:  # a Ctrl-C while writing leaves no half-written folder
+        write_atomic(folder / "sweep.json", dumps(data))
+        write_atomic(folder / "sweep.csv", to_csv(data["runs"]))
+        charts.accuracy_cost(data, folder / "accuracy-cost.png")
+        charts.convergence(data, folder / "convergence.png")
 
 
 def check_sizes(kernels, particles, dts) -> None:
