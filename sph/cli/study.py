@@ -193,13 +193,19 @@ def _run_onset(args) -> int:
                          t_end=args.t_end, noise=args.noise, seed=args.seed, particles=args.particles,
                          backend=args.backend, workers=args.workers, scheduler=args.scheduler,
                          relation=not args.no_relation)
-    if args.plot:
-        from sph.plotting import save
+    return _finish(args, result, [(args.plot, onset_figure)], onset_text)
 
-        save(onset_figure(result), args.plot)
+
+def _finish(args, result: dict, figures, text) -> int:
+    """Draw each (path, figure(result)) asked for, the JSON, then the readable text; exit 3 when incomplete."""
+    from sph.plotting import save
+
+    for path, figure in figures:
+        if path:
+            save(figure(result), path)
     emit_json(result, args.json)
     if args.json != "-":
-        print(onset_text(result))
+        print(text(result))
     return EXIT_OK if result["status"] == "ok" else EXIT_UNSTABLE
 
 
@@ -218,17 +224,14 @@ def run(args) -> int:
     result = run_study(args.study, kernels, dim=args.dim, neighbours=_numbers(args.neighbours, "--neighbours"),
                        particles=_numbers(args.particles, "--particles", int), ic=args.ic, t_end=args.t_end,
                        seed=args.seed, max_steps=args.max_steps, workers=args.workers, scheduler=args.scheduler)
-    if args.plot:
+    def study(data):
         from sph.gresho_plot import study_figure
-        from sph.plotting import save
 
-        save(study_figure(result), args.plot)
-    if args.plot_cost:
+        return study_figure(data)
+
+    def cost(data):
         from sph.gresho_plot import cost_figure
-        from sph.plotting import save
 
-        save(cost_figure(result), args.plot_cost)
-    emit_json(result, args.json)
-    if args.json != "-":
-        print(summary_text(result))
-    return EXIT_OK if result["status"] == "ok" else EXIT_UNSTABLE
+        return cost_figure(data)
+
+    return _finish(args, result, [(args.plot, study), (args.plot_cost, cost)], summary_text)
